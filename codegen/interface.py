@@ -55,6 +55,7 @@ class Law:
     sign_defaults: dict = None
     gains: tuple = ()
     defaults: dict = None   # other state fields' initial values
+    reset_on_safe: dict = None  # state fields set to a value whenever the step returns the safe command
 
     def ctrl(self, variant):
         return f"{self.name}_{variant}"
@@ -86,6 +87,26 @@ RESOLVED = Law(
     defaults={"psi_hold": 0.0, "q6_seed": 0.0},
 )
 
+RESOLVED_FD = Law(
+    name="resolved_fd",
+    function=lambda: laws.resolved_step_function(feedforward="difference", rate=laws.DEFAULT_RATE),
+    inputs=RESOLVED.inputs,
+    state=RESOLVED.state + (
+        Field("eta_d_prev", 9, comment="eta_d of the last step (difference feedforward)", angles=tuple(range(2, 9))),
+        Field("d_prev", 9, comment="the last step's wrapped difference of eta_d"),
+        Field("ff_count", comment="steps of history held: 0, 1 or 2 (0 after init or a safe command)")),
+    outputs=RESOLVED.outputs,
+    bind_in={**RESOLVED.bind_in, "eta_d_prev": ("s", "eta_d_prev"), "d_prev": ("s", "d_prev"),
+             "ff_count": ("s", "ff_count")},
+    bind_out={**RESOLVED.bind_out, "eta_d_next": ("next", "eta_d_prev"), "d_next": ("next", "d_prev"),
+              "ff_count_next": ("next", "ff_count")},
+    signs=RESOLVED.signs,
+    sign_defaults=RESOLVED.sign_defaults,
+    gains=RESOLVED.gains,
+    defaults={**RESOLVED.defaults, "eta_d_prev": 0.0, "d_prev": 0.0, "ff_count": 0.0},
+    reset_on_safe={"ff_count": 0.0},
+)
+
 PINV = Law(
     name="pinv",
     function=lambda: laws.pinv_step_function(damped=False),
@@ -101,7 +122,7 @@ PINV = Law(
     defaults={},
 )
 
-LAWS = {"resolved": RESOLVED, "pinv": PINV}
+LAWS = {"resolved": RESOLVED, "resolved_fd": RESOLVED_FD, "pinv": PINV}
 
 # variant -> (law names it exists for); fx is generated elsewhere (fixed-point generator)
 VARIANT_ALIASES = {"double": "f64", "float": "f32", "fixed": "fx"}

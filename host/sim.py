@@ -42,7 +42,7 @@ from .plant import Plant
 DEFAULT_CONTROL_RATE = 200.0  # Hz
 DEFAULT_PLANT_RATE = 1000.0  # Hz
 INITIAL_ERROR = np.array([0.05, -0.05, -0.05, 0.05, 0.05, 0.05, -0.05, 0.05, 0.05])
-LAWS = ("resolved", "pinv", "dls")
+LAWS = ("resolved", "resolved_fd", "pinv", "dls")  # resolved_fd: difference feedforward (model.laws)
 
 
 def initial_heading(trajectory):
@@ -66,10 +66,12 @@ def initial_state(trajectory, initial_error=INITIAL_ERROR, branch=los.DEFAULT_BR
 
 
 def make_controller(law, gain=None, trajectory=None, robot=P.DEFAULT):
-    """The Python reference controller of a law ('resolved', 'pinv', 'dls') with gain k1 or k2."""
-    if law == "resolved":
+    """The Python reference controller of a law ('resolved', 'resolved_fd', 'pinv', 'dls') with gain k1 or k2."""
+    if law in ("resolved", "resolved_fd"):
         psi0 = initial_heading(trajectory) if trajectory is not None else 0.0
-        return laws.ResolvedController(k1=laws.DEFAULT_K1 if gain is None else gain, psi_hold=psi0, robot=robot)
+        ff = "difference" if law == "resolved_fd" else "exact"
+        return laws.ResolvedController(k1=laws.DEFAULT_K1 if gain is None else gain, psi_hold=psi0, robot=robot,
+                                       feedforward=ff, rate=DEFAULT_CONTROL_RATE)
     if law in ("pinv", "dls"):
         return laws.PinvController(k2=laws.DEFAULT_K2 if gain is None else gain, damped=law == "dls", robot=robot)
     raise ValueError(f"unknown law {law!r} (expected one of {', '.join(LAWS)})")
@@ -148,6 +150,10 @@ def simulate(controller, trajectory, duration=None, ideal=False, seed=0, control
         raise ValueError(f"plant rate {plant_rate} Hz must be >= 1000 Hz and a multiple of the control rate "
                          f"{control_rate} Hz")
     n_sub = int(round(n_sub))
+    rate = getattr(controller, "rate", None)  # a difference feedforward is generated for one control rate
+    if getattr(controller, "feedforward", "exact") == "difference" and abs(rate - control_rate) > 1e-9 * control_rate:
+        raise ValueError(f"the controller's difference feedforward is made for {rate:g} Hz, not the control rate "
+                         f"{control_rate:g} Hz")
     duration = trajectory.t_end - trajectory.t0 if duration is None else float(duration)
     n_ctrl = int(round(duration * control_rate))
     if n_ctrl < 1:

@@ -6,6 +6,14 @@ Conventional (eq. 5): xi = pinv(J) (rho_dot_d + k2 wrap(rho_d - rho)), pinv(J) =
 Damped least squares (option): pinv replaced by J^T (J J^T + lambda^2 I)^-1, with the manipulability rule
 lambda^2 = LAMBDA0^2 (1 - w / W0)^2 when w = sqrt(det(J J^T)) < W0, else 0 (exact pinv away from singularity).
 
+Feedforward eta_dot_d of the resolved law, two formulations of the same derivative:
+- "exact": forward-mode AD (jtimes) of the resolution along (rho_dot_d, rho_ddot_d); about half the step's graph.
+- "difference": from the eta_d of the last two steps, the second-order backward difference
+  eta_dot_d(t_k) ~ rate (1.5 D_k - 0.5 D_(k-1)), D_k = wrap(eta_d(t_k) - eta_d(t_(k-1))), error O(h^2). The step
+  then costs the resolution only (the point of the paper on a small MCU). It needs the control rate at generation
+  time and two values of state; the first step after a start or a safe command has no history (feedforward 0),
+  the second uses the first-order difference.
+
 Safe command: when the target is unreachable (resolved law) the step returns xi = 0 and kappa = 0 (stop).
 """
 from functools import lru_cache
@@ -29,35 +37,64 @@ FLAG_HEADING_HELD = los.FLAG_HEADING_HELD
 FLAG_WRIST_SINGULAR = los.FLAG_WRIST_SINGULAR
 FLAG_NONFINITE_RESULT = 0x80  # e.g. the feedforward at the exact wrist singularity (acos' at +-1): safe command
 
+FEEDFORWARDS = ("exact", "difference")
+DEFAULT_RATE = 200.0  # Hz: the control rate the difference feedforward is generated for (host.sim's default)
+
 
 def wrap_angles(ops, e):
     """Wrap the angle components of a configuration difference (psi and the six joints)."""
     return [e[0], e[1]] + [wrap(ops, e[i]) for i in range(2, 9)]
 
 
+def difference_feedforward(ops, eta_d, eta_d_prev, d_prev, ff_count, rate):
+    """(eta_dot_d, D_k): the backward-difference feedforward from the stored history (ff_count steps of it)."""
+    d = wrap_angles(ops, [eta_d[i] - eta_d_prev[i] for i in range(9)])
+    two, one = ff_count > 1.5, ff_count > 0.5
+    c1 = ops.if_else(two, 1.5 * rate, ops.if_else(one, rate, 0.0))  # weights times the rate, as constants
+    c0 = ops.if_else(two, 0.5 * rate, 0.0)
+    return [c1 * d[i] - c0 * d_prev[i] for i in range(9)], d
+
+
 @lru_cache(maxsize=None)
-def resolved_step_function(robot=P.DEFAULT):
+def resolved_step_function(robot=P.DEFAULT, feedforward="exact", rate=DEFAULT_RATE):
     """CasADi Function of one resolved-motion step.
 
     inputs:  eta[9], rho_d[6], rho_dot_d[6], rho_ddot_d[6], psi_hold, q6_seed, branch[3], k1
+             and, for feedforward="difference": eta_d_prev[9], d_prev[9], ff_count (0, 1 or 2)
     outputs: xi[9], kappa[10], eta_d[9], flags, psi_next (heading to hold next), q6_next (seed next)
+             and, for "difference": eta_d_next[9] (= eta_d), d_next[9], ff_count_next
     """
+    if feedforward not in FEEDFORWARDS:
+        raise ValueError(f"unknown feedforward {feedforward!r} (expected one of {', '.join(FEEDFORWARDS)})")
+    if not rate > 0:
+        raise ValueError(f"control rate {rate!r} Hz must be positive")
     eta = ca.SX.sym("eta", 9)
     rho, rho_dot, rho_ddot = ca.SX.sym("rho_d", 6), ca.SX.sym("rho_dot_d", 6), ca.SX.sym("rho_ddot_d", 6)
     psi_hold, q6_seed, branch, k1 = ca.SX.sym("psi_hold"), ca.SX.sym("q6_seed"), ca.SX.sym("branch", 3), ca.SX.sym("k1")
     eta_d, valid, held, wrist = los.resolution(CasadiOps, rho, rho_dot, psi_hold, branch, q6_seed, robot)
     eta_d = ca.vertcat(*eta_d)
-    eta_dot_d = ca.jtimes(eta_d, ca.vertcat(rho, rho_dot), ca.vertcat(rho_dot, rho_ddot))
+    ins = [eta, rho, rho_dot, rho_ddot, psi_hold, q6_seed, branch, k1]
+    in_names = ["eta", "rho_d", "rho_dot_d", "rho_ddot_d", "psi_hold", "q6_seed", "branch", "k1"]
+    extra_out, extra_names = [], []
+    if feedforward == "exact":
+        eta_dot_d = ca.jtimes(eta_d, ca.vertcat(rho, rho_dot), ca.vertcat(rho_dot, rho_ddot))
+    else:
+        prev, d_prev, count = ca.SX.sym("eta_d_prev", 9), ca.SX.sym("d_prev", 9), ca.SX.sym("ff_count")
+        ff, d = difference_feedforward(CasadiOps, [eta_d[i] for i in range(9)], prev, d_prev, count, float(rate))
+        eta_dot_d = ca.vertcat(*ff)
+        ins += [prev, d_prev, count]
+        in_names += ["eta_d_prev", "d_prev", "ff_count"]
+        extra_out = [eta_d, ca.vertcat(*d), ca.fmin(count + 1, 2)]
+        extra_names = ["eta_d_next", "d_next", "ff_count_next"]
     err = ca.vertcat(*wrap_angles(CasadiOps, eta_d - eta))
     xi = K.j1_transpose_apply(eta[2], eta_dot_d + k1 * err)
     xi = ca.if_else(valid, xi, ca.DM.zeros(9))
     kappa = ca.mtimes(ca.DM(K.allocation_matrix(robot.base)), xi)
     flags = (1 - valid) * FLAG_UNREACHABLE + held * FLAG_HEADING_HELD + wrist * FLAG_WRIST_SINGULAR
+    name = "resolved_step" if feedforward == "exact" else "resolved_fd_step"
     return ca.Function(
-        "resolved_step", [eta, rho, rho_dot, rho_ddot, psi_hold, q6_seed, branch, k1],
-        [xi, kappa, eta_d, flags, eta_d[2], eta_d[8]],
-        ["eta", "rho_d", "rho_dot_d", "rho_ddot_d", "psi_hold", "q6_seed", "branch", "k1"],
-        ["xi", "kappa", "eta_d", "flags", "psi_next", "q6_next"], {"cse": True})
+        name, ins, [xi, kappa, eta_d, flags, eta_d[2], eta_d[8]] + extra_out, in_names,
+        ["xi", "kappa", "eta_d", "flags", "psi_next", "q6_next"] + extra_names, {"cse": True})
 
 
 @lru_cache(maxsize=None)
@@ -86,16 +123,23 @@ def pinv_step_function(robot=P.DEFAULT, damped=False):
 
 
 class ResolvedController:
-    """The Python reference controller: holds the state (heading, branch, q6 seed) between steps."""
+    """The Python reference controller: holds the state (heading, branch, q6 seed, and for the difference
+    feedforward the last eta_d, the last difference and how many steps of history there are) between steps."""
 
-    def __init__(self, branch=los.DEFAULT_BRANCH, k1=DEFAULT_K1, psi_hold=0.0, q6_seed=0.0, robot=P.DEFAULT):
-        self.f = resolved_step_function(robot)
+    def __init__(self, branch=los.DEFAULT_BRANCH, k1=DEFAULT_K1, psi_hold=0.0, q6_seed=0.0, robot=P.DEFAULT,
+                 feedforward="exact", rate=DEFAULT_RATE):
+        self.f = resolved_step_function(robot, feedforward, float(rate))
+        self.feedforward, self.rate = feedforward, float(rate)
         self.branch, self.k1, self.psi_hold, self.q6_seed = tuple(branch), float(k1), float(psi_hold), float(q6_seed)
+        self.eta_d_prev, self.d_prev, self.ff_count = np.zeros(9), np.zeros(9), 0
 
     def step(self, eta, rho_d, rho_dot_d, rho_ddot_d):
-        """Returns (xi[9], kappa[10], eta_d[9], flags) and advances the held heading and seed."""
-        xi, kappa, eta_d, flags, psi_next, q6_next = self.f(eta, rho_d, rho_dot_d, rho_ddot_d, self.psi_hold,
-                                                            self.q6_seed, self.branch, self.k1)
+        """Returns (xi[9], kappa[10], eta_d[9], flags) and advances the state."""
+        args = [eta, rho_d, rho_dot_d, rho_ddot_d, self.psi_hold, self.q6_seed, self.branch, self.k1]
+        if self.feedforward == "difference":
+            args += [self.eta_d_prev, self.d_prev, self.ff_count]
+        res = self.f(*args)
+        xi, kappa, eta_d, flags, psi_next, q6_next = res[:6]
         flags = int(flags)
         xi, kappa = np.asarray(xi).ravel(), np.asarray(kappa).ravel()
         if not (np.all(np.isfinite(xi)) and np.all(np.isfinite(kappa))):
@@ -103,6 +147,11 @@ class ResolvedController:
             xi, kappa = np.zeros(9), np.zeros(10)
         if not flags & (FLAG_UNREACHABLE | FLAG_NONFINITE_RESULT):
             self.psi_hold, self.q6_seed = float(psi_next), float(q6_next)
+            if self.feedforward == "difference":
+                self.eta_d_prev, self.d_prev = np.asarray(res[6]).ravel(), np.asarray(res[7]).ravel()
+                self.ff_count = int(res[8])
+        else:
+            self.ff_count = 0  # a safe command breaks the history: the next step starts it again
         return xi, kappa, np.asarray(eta_d).ravel(), flags
 
 

@@ -78,7 +78,7 @@ def check_duration(args, tr):
 def gain_of(args, law):
     if args.gain is not None:
         return args.gain
-    return laws.DEFAULT_K1 if law == "resolved" else laws.DEFAULT_K2
+    return laws.DEFAULT_K1 if law.startswith("resolved") else laws.DEFAULT_K2
 
 
 def cmd_simulate(args):

@@ -147,3 +147,50 @@ def test_resolved_controller_holds_heading_when_planar_speed_vanishes():
     _, _, eta_d2, flags = c.step(np.zeros(9), rho, still, np.zeros(6))
     assert flags & laws.FLAG_HEADING_HELD
     assert eta_d2[2] == eta_d[2]
+
+
+def _feedforward_error(rate, name="eight", seconds=2.0):
+    """Largest |xi_difference - xi_exact| along a trajectory with eta = eta_d (feedback term zero), from step 2."""
+    tr = T.get(name)
+    exact = laws.ResolvedController(psi_hold=0.0)
+    diff = laws.ResolvedController(psi_hold=0.0, feedforward="difference", rate=rate)
+    worst = 0.0
+    for k in range(int(seconds * rate)):
+        rho, rd, rdd = tr.sample(tr.t0 + k / rate)
+        _, _, eta_d, _ = exact.step(np.zeros(9), rho, rd, rdd)
+        xe, _, _, _ = exact.step(eta_d, rho, rd, rdd)
+        xd, _, eta_dd, flags = diff.step(eta_d, rho, rd, rdd)
+        assert flags == 0 and np.allclose(eta_dd, eta_d, atol=1e-12)
+        if k >= 2:
+            worst = max(worst, float(np.max(np.abs(xd - xe))))
+    return worst
+
+
+def test_difference_feedforward_is_the_derivative_to_second_order():
+    e200, e400 = _feedforward_error(200.0), _feedforward_error(400.0)
+    assert e200 < 1e-5  # rad/s or m/s (measured 2.3e-7), against feedforward values of order 1
+    assert 3.0 < e200 / e400 < 5.0  # halving h quarters the error: second order
+
+
+def test_difference_feedforward_history_restarts_after_a_safe_command():
+    tr = T.get("circle")
+    c = laws.ResolvedController(feedforward="difference")
+    rho, rd, rdd = tr.sample(tr.t0)
+    xi0, _, eta_d, _ = c.step(np.zeros(9), rho, rd, rdd)
+    assert c.ff_count == 1
+    xi_first, _, _, _ = laws.ResolvedController(feedforward="difference").step(eta_d, rho, rd, rdd)
+    assert np.allclose(xi_first, 0.0, atol=1e-12)  # no history: feedback only, and eta = eta_d
+    c.step(np.zeros(9), rho, rd, rdd)
+    assert c.ff_count == 2
+    far = np.array(rho, dtype=float)
+    far[2] = 5.0  # out of reach
+    xi, kappa, _, flags = c.step(np.zeros(9), far, rd, rdd)
+    assert flags & laws.FLAG_UNREACHABLE and not np.any(xi) and not np.any(kappa)
+    assert c.ff_count == 0
+
+
+def test_difference_feedforward_refuses_bad_settings():
+    with pytest.raises(ValueError, match="feedforward"):
+        laws.resolved_step_function(feedforward="central")
+    with pytest.raises(ValueError, match="rate"):
+        laws.resolved_step_function(feedforward="difference", rate=0.0)
