@@ -35,12 +35,12 @@ BOOL_OPS = {"lt", "le", "eq", "ne", "not", "and", "or"}
 
 
 # ---------------------------------------------------------------- graph rewrite
-def fixed_nodes(f):
-    """The SSA nodes of f rewritten for fixed point (same values): see the module docstring."""
+def fixed_nodes(f, law="resolved"):
+    """The SSA nodes of f (the Function of law) rewritten for fixed point (same values): see the module docstring."""
     from . import graph
     src = graph.nodes(f)
     den_uses = {}
-    iv = intervals(src)
+    iv = intervals(src, law)
     for n in src:
         b = n.args[1] if n.op == "div" else None
         if b is not None and src[b].op != "const" and _narrow(iv[b]):
@@ -115,94 +115,99 @@ def _trig(lo, hi, fn, phase):
 INF = (-math.inf, math.inf)
 
 
-def input_interval(n):
-    fields = list(D.input_fields().values())
+def input_interval(n, law="resolved"):
+    fields = list(D.input_fields(law).values())
     return fields[n.input[0]]["intervals"][n.input[1]]
 
 
-def intervals(ns):
+def intervals(ns, law="resolved"):
     iv = []
     for n in ns:
-        a = iv[n.args[0]] if n.args else None
-        b = iv[n.args[1]] if len(n.args) > 1 else None
-        op = n.op
-        if op == "input":
-            r = input_interval(n)
-        elif op == "const":
-            r = (n.value, n.value)
-        elif op in ("output", "assign"):
-            r = a
-        elif op == "add":
-            x, y = ns[n.args[0]], ns[n.args[1]]
-            if x.op == y.op == "le" and x.args == y.args[::-1]:
-                r = (1.0, 2.0)  # a <= b or b <= a: a total order
-            else:
-                r = (a[0] + b[0], a[1] + b[1])
-        elif op == "sub":
-            r = (a[0] - b[1], a[1] - b[0])
-        elif op == "neg":
-            r = (-a[1], -a[0])
-        elif op == "twice":
-            r = (2 * a[0], 2 * a[1])
-        elif op == "mul":
-            r = _mul(a, b) if n.args[0] != n.args[1] else _sq(a)
-        elif op == "sq":
-            r = _sq(a)
-        elif op == "div":
-            if b[0] <= 0 <= b[1]:
-                r = (0.0, 0.0) if a == (0.0, 0.0) else INF
-            else:
-                r = _mul(a, (1 / b[1], 1 / b[0]))
-        elif op == "sqrt":
-            r = (math.sqrt(max(a[0], 0.0)), math.sqrt(max(a[1], 0.0)))
-        elif op == "sin":
-            r = _trig(a[0], a[1], math.sin, 0.0)
-        elif op == "cos":
-            r = _trig(a[0], a[1], math.cos, math.pi / 2)
-        elif op == "atan2":
-            y, x = a, b
-            if x[0] > 0 and all(map(math.isfinite, y + x)):
-                c = [math.atan2(yy, xx) for yy in y for xx in x]
-                r = (min(c), max(c))
-            else:
-                r = (-math.pi, math.pi)
-        elif op == "acos":
-            lo, hi = max(min(a[0], 1.0), -1.0), max(min(a[1], 1.0), -1.0)
-            r = (math.acos(hi), math.acos(lo))
-        elif op == "asin":
-            lo, hi = max(min(a[0], 1.0), -1.0), max(min(a[1], 1.0), -1.0)
-            r = (math.asin(lo), math.asin(hi))
-        elif op == "fabs":
-            r = (0.0 if a[0] <= 0 <= a[1] else min(abs(a[0]), abs(a[1])), max(abs(a[0]), abs(a[1])))
-        elif op == "fmin":
-            r = (min(a[0], b[0]), min(a[1], b[1]))
-        elif op == "fmax":
-            r = (max(a[0], b[0]), max(a[1], b[1]))
-        elif op == "ceil":
-            r = (math.ceil(a[0]) if math.isfinite(a[0]) else a[0], math.ceil(a[1]) if math.isfinite(a[1]) else a[1])
-        elif op in ("lt", "le"):
-            if (a[1] < b[0]) if op == "lt" else (a[1] <= b[0]):
-                r = (1.0, 1.0)
-            elif (a[0] >= b[1]) if op == "lt" else (a[0] > b[1]):
-                r = (0.0, 0.0)
-            else:
-                r = (0.0, 1.0)
-        elif op in ("eq", "ne", "and", "or"):
-            r = (0.0, 1.0)
-        elif op == "not":
-            r = (1.0 - a[1], 1.0 - a[0]) if a[0] >= 0 and a[1] <= 1 else (0.0, 1.0)
-        elif op == "if_else_zero":
-            c, x = a, b
-            if c[0] > 0 or c[1] < 0:
-                r = x
-            elif c == (0.0, 0.0):
-                r = (0.0, 0.0)
-            else:
-                r = (min(x[0], 0.0), max(x[1], 0.0))
-        else:
-            raise ValueError(f"fixed point: op {op!r} is not supported")
-        iv.append((float(r[0]), float(r[1])))
+        iv.append(node_interval(n, ns, iv, law))
     return iv
+
+
+def node_interval(n, ns, iv, law="resolved"):
+    """Interval of node n from those of its arguments (iv: the intervals of the nodes before it)."""
+    a = iv[n.args[0]] if n.args else None
+    b = iv[n.args[1]] if len(n.args) > 1 else None
+    op = n.op
+    if op == "input":
+        r = input_interval(n, law)
+    elif op == "const":
+        r = (n.value, n.value)
+    elif op in ("output", "assign"):
+        r = a
+    elif op == "add":
+        x, y = ns[n.args[0]], ns[n.args[1]]
+        if x.op == y.op == "le" and x.args == y.args[::-1]:
+            r = (1.0, 2.0)  # a <= b or b <= a: a total order
+        else:
+            r = (a[0] + b[0], a[1] + b[1])
+    elif op == "sub":
+        r = (a[0] - b[1], a[1] - b[0])
+    elif op == "neg":
+        r = (-a[1], -a[0])
+    elif op == "twice":
+        r = (2 * a[0], 2 * a[1])
+    elif op == "mul":
+        r = _mul(a, b) if n.args[0] != n.args[1] else _sq(a)
+    elif op == "sq":
+        r = _sq(a)
+    elif op == "div":
+        if b[0] <= 0 <= b[1]:
+            r = (0.0, 0.0) if a == (0.0, 0.0) else INF
+        else:
+            r = _mul(a, (1 / b[1], 1 / b[0]))
+    elif op == "sqrt":
+        r = (math.sqrt(max(a[0], 0.0)), math.sqrt(max(a[1], 0.0)))
+    elif op == "sin":
+        r = _trig(a[0], a[1], math.sin, 0.0)
+    elif op == "cos":
+        r = _trig(a[0], a[1], math.cos, math.pi / 2)
+    elif op == "atan2":
+        y, x = a, b
+        if x[0] > 0 and all(map(math.isfinite, y + x)):
+            c = [math.atan2(yy, xx) for yy in y for xx in x]
+            r = (min(c), max(c))
+        else:
+            r = (-math.pi, math.pi)
+    elif op == "acos":
+        lo, hi = max(min(a[0], 1.0), -1.0), max(min(a[1], 1.0), -1.0)
+        r = (math.acos(hi), math.acos(lo))
+    elif op == "asin":
+        lo, hi = max(min(a[0], 1.0), -1.0), max(min(a[1], 1.0), -1.0)
+        r = (math.asin(lo), math.asin(hi))
+    elif op == "fabs":
+        r = (0.0 if a[0] <= 0 <= a[1] else min(abs(a[0]), abs(a[1])), max(abs(a[0]), abs(a[1])))
+    elif op == "fmin":
+        r = (min(a[0], b[0]), min(a[1], b[1]))
+    elif op == "fmax":
+        r = (max(a[0], b[0]), max(a[1], b[1]))
+    elif op == "ceil":
+        r = (math.ceil(a[0]) if math.isfinite(a[0]) else a[0], math.ceil(a[1]) if math.isfinite(a[1]) else a[1])
+    elif op in ("lt", "le"):
+        if (a[1] < b[0]) if op == "lt" else (a[1] <= b[0]):
+            r = (1.0, 1.0)
+        elif (a[0] >= b[1]) if op == "lt" else (a[0] > b[1]):
+            r = (0.0, 0.0)
+        else:
+            r = (0.0, 1.0)
+    elif op in ("eq", "ne", "and", "or"):
+        r = (0.0, 1.0)
+    elif op == "not":
+        r = (1.0 - a[1], 1.0 - a[0]) if a[0] >= 0 and a[1] <= 1 else (0.0, 1.0)
+    elif op == "if_else_zero":
+        c, x = a, b
+        if c[0] > 0 or c[1] < 0:
+            r = x
+        elif c == (0.0, 0.0):
+            r = (0.0, 0.0)
+        else:
+            r = (min(x[0], 0.0), max(x[1], 0.0))
+    else:
+        raise ValueError(f"fixed point: op {op!r} is not supported")
+    return (float(r[0]), float(r[1]))
 
 
 def _sq(a):
@@ -240,10 +245,11 @@ def evaluate_np(ns, inputs):
     return val
 
 
-def sample_inputs(m, rng):
-    """m in-domain inputs: uniform in the box, tool-down task poses, near-zero planar speed, box corners.
+def sample_inputs(m, rng, law="resolved"):
+    """m in-domain inputs: uniform in the box, tool-down task poses, near-zero planar speed, box corners; the
+    history of resolved_fd uniform in its box too (ff_count 0, 1 or 2; see consistent_history).
     rng: anything with uniform(low, high, size) (numpy RandomState or Generator)."""
-    fields = D.input_fields()
+    fields = D.input_fields(law)
     out = []
     kind = np.floor(rng.uniform(0, 4, m)).astype(int)  # 0 box, 1 task, 2 slow, 3 corners
     for name, fld in fields.items():
@@ -254,6 +260,8 @@ def sample_inputs(m, rng):
         x = np.where((kind == 3)[:, None], corner, x)
         if name == "branch":
             x = np.where(x >= 0, 1.0, -1.0)
+        if name == "ff_count":
+            x = np.rint(x)
         if name == "rho_d":
             task = kind == 1
             x[task, 2] = rng.uniform(0.2, 1.0, task.sum())
@@ -268,8 +276,9 @@ def sample_inputs(m, rng):
     return out
 
 
-def task_mask(ns, val, inputs):
-    """In-domain samples inside the task margins: reachable, away from wrist/elbow singularity, bounded heading rate."""
+def task_mask(ns, val, inputs, law="resolved"):
+    """In-domain samples inside the task margins: reachable, away from wrist/elbow singularity, bounded heading rate
+    and (resolved_fd) a history inside the history margins where it is used."""
     outs = {n.output: val[k] for k, n in enumerate(ns) if n.op == "output"}
     flags = outs[(3, 0)]
     q3, q5 = outs[(2, 5)], outs[(2, 7)]
@@ -279,19 +288,60 @@ def task_mask(ns, val, inputs):
         rate = np.abs(rd[:, 0] * rdd[:, 1] - rd[:, 1] * rdd[:, 0]) / sp2
     held = sp2 < (0.99 * los.HEADING_SPEED_EPS) ** 2  # a rounding may flip the hold test just below the threshold
     return ((np.asarray(flags).astype(int) & 1) == 0) & (np.abs(np.sin(q3)) >= D.SINGULAR_MARGIN) & \
-        (np.abs(np.sin(q5)) >= D.SINGULAR_MARGIN) & (held | (rate <= D.HEADING_RATE_MAX))
+        (np.abs(np.sin(q5)) >= D.SINGULAR_MARGIN) & (held | (rate <= D.HEADING_RATE_MAX)) & \
+        history_mask(ns, val, inputs, law)
 
 
-def sampled_bounds(ns, n_samples=40000, seed=5, chunk=5000):
+def _history_step():
+    return np.array([D.HISTORY_STEP_POS] * 2 + [D.HISTORY_STEP_ANGLE] * 7)
+
+
+def consistent_history(ns, inputs, rng, law="resolved"):
+    """For a law with history: in about half the samples eta_d_prev = eta_d - D with a step D inside the history
+    margins (codegen.domain), independently in about half d_prev = such a step; the rest keep the random history
+    of sample_inputs (in place; returns inputs)."""
+    names = list(D.input_fields(law))
+    if "eta_d_prev" not in names:
+        return inputs
+    m = len(inputs[0])
+    val = evaluate_np(ns, inputs)
+    eta_d = np.stack([val[k] for k, n in enumerate(ns) if n.op == "output" and n.output[0] == 2], axis=1)
+    step = _history_step()
+    fields = D.input_fields(law)
+    for name, new in (("eta_d_prev", eta_d - rng.uniform(-step, step, (m, 9))),
+                      ("d_prev", rng.uniform(-step, step, (m, 9)))):
+        pick = (rng.uniform(0, 1, m) < 0.5)[:, None]
+        lo = np.array([iv[0] for iv in fields[name]["intervals"]])
+        hi = np.array([iv[1] for iv in fields[name]["intervals"]])
+        i = names.index(name)
+        inputs[i] = np.where(pick & np.isfinite(new), np.clip(new, lo, hi), inputs[i])
+    return inputs
+
+
+def history_mask(ns, val, inputs, law="resolved"):
+    """Samples whose history is one a tracking run writes, where the step uses it: with ff_count >= 1 the wrapped
+    eta_d - eta_d_prev, with ff_count = 2 also d_prev, within the history margins (codegen.domain)."""
+    names = list(D.input_fields(law))
+    if "eta_d_prev" not in names:
+        return np.ones(len(inputs[0]), dtype=bool)
+    step = _history_step() * (1 + 1e-9)
+    count = inputs[names.index("ff_count")][:, 0]
+    d = np.stack([val[k] for k, n in enumerate(ns) if n.op == "output" and n.output[0] == 7], axis=1)
+    fresh = np.all(np.abs(d) <= step, axis=1)
+    last = np.all(np.abs(inputs[names.index("d_prev")]) <= step, axis=1)
+    return (count < 0.5) | (fresh & ((count < 1.5) | last))
+
+
+def sampled_bounds(ns, n_samples=40000, seed=5, chunk=5000, law="resolved"):
     """Per node: largest |value| over the task samples (nan if some task sample gave a non-finite value)."""
     rng = np.random.RandomState(seed)  # the legacy generator's stream is fixed across numpy versions
     best = np.zeros(len(ns))
     nonfinite = np.zeros(len(ns), dtype=bool)
     kept = 0
     for start in range(0, n_samples, chunk):
-        inputs = sample_inputs(min(chunk, n_samples - start), rng)
+        inputs = consistent_history(ns, sample_inputs(min(chunk, n_samples - start), rng, law), rng, law)
         val = evaluate_np(ns, inputs)
-        mask = task_mask(ns, val, inputs)
+        mask = task_mask(ns, val, inputs, law)
         kept += int(mask.sum())
         for k, v in enumerate(val):
             v = v[mask]
@@ -319,15 +369,21 @@ def frac_for(bound, guard):
     return max(F_MIN, min(F_MAX, math.floor(math.log2((2 ** 31 - 1) / (bound * 2 ** guard)))))
 
 
-def analyse(ns, n_samples=40000, seed=5):
-    """NodeRange per node."""
-    iv = intervals(ns)
-    sampled, nonfinite, kept = sampled_bounds(ns, n_samples, seed)
-    fields = list(D.input_fields().values())
+def analyse(ns, n_samples=40000, seed=5, law="resolved"):
+    """NodeRange per node. For a law with history (resolved_fd) the intervals after a node with a sampled bound
+    start from that node's saturation range +-INT32_MAX 2^-f instead of its interval (the fixed-point value cannot
+    leave it), so what follows a saturating feedforward term keeps a format for the task's values; for "resolved"
+    plain intervals (its generated integers are frozen)."""
+    clip = law in D.HISTORY_LAWS
+    iv = [] if clip else intervals(ns, law)
+    sampled, nonfinite, kept = sampled_bounds(ns, n_samples, seed, law=law)
+    fields = list(D.input_fields(law).values())
     res, eps = [], []
     for k, n in enumerate(ns):
         if res:
             eps.append(_noise(ns[k - 1], res, eps))
+        if clip:
+            iv.append(node_interval(n, ns, iv, law))
         lo, hi = iv[k]
         ia = max(abs(lo), abs(hi))
         s = sampled[k]
@@ -367,6 +423,9 @@ def analyse(ns, n_samples=40000, seed=5):
             f = min(f, fa[1])
         elif n.op == "ceil":
             f = min(f, 29)  # an integer: a rounding of its argument may still give +-1 (or +-2) when the exact is 0
+        if clip and not proven:
+            top = (2 ** 31 - 1) * 2.0 ** -f
+            iv[k] = lo, hi = max(lo, -top), min(hi, top)
         res.append(NodeRange(lo, hi, s, bound, proven, f))
     eps.append(_noise(ns[-1], res, eps))
     res = [NodeRange(r.lo, r.hi, r.sampled, r.bound, r.proven, r.frac, e) for r, e in zip(res, eps)]

@@ -9,18 +9,19 @@ import pathlib
 import numpy as np
 
 from codegen import fixed
+from model import laws
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build" / "host_fx"
 STATUS = dict(fixed.STATUS)
 
 
-def write_sources(out_dir):
-    """Generate rmc_resolved_fx.c/.h into out_dir (temp file then rename); returns their paths."""
+def write_sources(out_dir, law="resolved"):
+    """Generate rmc_<law>_fx.c/.h into out_dir (temp file then rename); returns their paths."""
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, text in fixed.generate().items():
+    for name, text in fixed.generate(law=law).items():
         p = out_dir / name
         if not p.exists() or p.read_text() != text:
             tmp = p.with_suffix(p.suffix + ".tmp")
@@ -30,32 +31,39 @@ def write_sources(out_dir):
     return paths
 
 
-def build(instrument=False):
-    """Compile (cached by content) and import the controller through host.cbuild; returns (ffi, lib)."""
-    from codegen.interface import RESOLVED
+def build(instrument=False, law="resolved"):
+    """Compile (cached by content) and import the controller of law through host.cbuild; returns (ffi, lib)."""
+    from codegen.interface import LAWS
 
     from . import cbuild
     runtime = pathlib.Path(fixed.RUNTIME_DIR)
-    prefix = fixed.PREFIX
-    defines = [f"{fixed.UPPER}_{name.upper()}_FRAC_BITS" for name in fixed.formats()]
-    cdef = cbuild.cdef_for(RESOLVED, prefix, "int32_t", defines)
+    prefix = fixed.prefix(law)
+    defines = [f"{prefix.upper()}_{name.upper()}_FRAC_BITS" for name in fixed.formats(law)]
+    cdef = cbuild.cdef_for(LAWS[law], prefix, "int32_t", defines)
     if instrument:
         cdef += (f"uint32_t {prefix}_node_saturations(uint32_t node);\nint32_t {prefix}_node_peak(uint32_t node);\n"
                  f"void {prefix}_instrument_reset(void);\n")
     flags = cbuild.HOST_CFLAGS + (("-DRMC_FX_INSTRUMENT",) if instrument else ())
-    mod = cbuild.build(prefix, fixed.generate(), cdef, BUILD, flags, sources=[runtime / "rmc_fx_runtime.c"],
+    mod = cbuild.build(prefix, fixed.generate(law=law), cdef, BUILD, flags, sources=[runtime / "rmc_fx_runtime.c"],
                        include_dirs=[runtime])
     return mod.ffi, mod.lib
 
 
 class FxController:
-    """The generated fixed-point step with SI numpy arrays at the boundary (quantised by the header's scalings)."""
+    """The generated fixed-point step with SI numpy arrays at the boundary (quantised by the header's scalings).
+    law "resolved_fd": the difference feedforward, for the control rate laws.DEFAULT_RATE (host.sim checks it);
+    its history lives in the C state (reset to none by the C on a safe command), like laws.ResolvedController's."""
 
-    def __init__(self, branch=None, k1=None, psi_hold=0.0, q6_seed=0.0, instrument=False):
-        self.ffi, self.lib = build(instrument)
-        self.fr = {name: int(getattr(self.lib, f"{fixed.UPPER}_{name.upper()}_FRAC_BITS")) for name in fixed.formats()}
-        self.state = self.ffi.new("rmc_resolved_fx_state *")
-        self.lib.rmc_resolved_fx_init(self.state)
+    def __init__(self, branch=None, k1=None, psi_hold=0.0, q6_seed=0.0, instrument=False, law="resolved"):
+        self.law, self.prefix = law, fixed.prefix(law)
+        if fixed.history(law):
+            self.feedforward, self.rate = "difference", laws.DEFAULT_RATE
+        self.ffi, self.lib = build(instrument, law)
+        up = self.prefix.upper()
+        self.fr = {name: int(getattr(self.lib, f"{up}_{name.upper()}_FRAC_BITS")) for name in fixed.formats(law)}
+        self._step = getattr(self.lib, f"{self.prefix}_step")
+        self.state = self.ffi.new(f"{self.prefix}_state *")
+        getattr(self.lib, f"{self.prefix}_init")(self.state)
         if branch is not None:
             for i, b in enumerate(branch):
                 self.state.branch[i] = int(b)
@@ -63,8 +71,8 @@ class FxController:
             self.state.k1 = self.q(k1, "k1")
         self.state.psi_hold = self.q(psi_hold, "psi_hold")
         self.state.q6_seed = self.q(q6_seed, "q6_seed")
-        self.inp = self.ffi.new("rmc_resolved_fx_input *")
-        self.out = self.ffi.new("rmc_resolved_fx_output *")
+        self.inp = self.ffi.new(f"{self.prefix}_input *")
+        self.out = self.ffi.new(f"{self.prefix}_output *")
         self.saturations = 0
 
     def q(self, v, field):
@@ -76,12 +84,30 @@ class FxController:
         """(xi[9], kappa[10], eta_d[9], status) in SI."""
         for field, v in (("eta", eta), ("rho_d", rho_d), ("rho_dot_d", rho_dot_d), ("rho_ddot_d", rho_ddot_d)):
             getattr(self.inp, field)[0:len(v)] = self.q(v, field)
-        status = int(self.lib.rmc_resolved_fx_step(self.inp, self.state, self.out))
+        status = int(self._step(self.inp, self.state, self.out))
         if status & STATUS["RMC_STATUS_SATURATED"]:
             self.saturations += 1
         get = lambda f, n: np.array(list(getattr(self.out, f)[0:n]), dtype=float) / 2.0 ** self.fr[f]  # noqa: E731
         return get("xi", 9), get("kappa", 10), get("eta_d", 9), status
 
+    def node_saturations(self, k):
+        return getattr(self.lib, f"{self.prefix}_node_saturations")(k)
+
+    def node_peak(self, k):
+        return getattr(self.lib, f"{self.prefix}_node_peak")(k)
+
+    def instrument_reset(self):
+        getattr(self.lib, f"{self.prefix}_instrument_reset")()
+
     @property
     def psi_hold(self):
         return self.state.psi_hold / 2.0 ** self.fr["psi_hold"]
+
+    @property
+    def ff_count(self):
+        return int(self.state.ff_count)
+
+    def history(self):
+        """(eta_d_prev[9], d_prev[9]) in SI (resolved_fd)."""
+        get = lambda f: np.array(list(getattr(self.state, f)[0:9]), dtype=float) / 2.0 ** self.fr[f]  # noqa: E731
+        return get("eta_d_prev"), get("d_prev")

@@ -1,6 +1,7 @@
 """Plain-gcc builds of the fixed-point C for checks: strict compiles, sanitizer harnesses, Cortex-M0+ objects.
 
-`python -m host.fx_ctools fuzz N [seed]` runs the sanitizer fuzz (make fuzz); `... runtime N` the runtime check.
+`python -m host.fx_ctools fuzz N [seed [law]]` runs the sanitizer fuzz (make fuzz); `... runtime N` the runtime
+check.
 """
 import json
 import pathlib
@@ -20,32 +21,38 @@ SANITIZE = ["-O1", "-g", "-fsanitize=undefined,address", "-fno-sanitize-recover=
 M0PLUS = ["arm-none-eabi-gcc", "-mcpu=cortex-m0plus", "-mthumb", "-O2"]
 
 
-def sources():
-    """(generated .c, generated dir) under build/."""
+def sources(law="resolved"):
+    """(generated .c, generated dir) of law under build/."""
     src = BUILD / "src"
-    write_sources(src)
-    return src / "rmc_resolved_fx.c", src
+    write_sources(src, law)
+    return src / f"{fixed.prefix(law)}.c", src
+
+
+def _law_tag(law):
+    return "" if law == "resolved" else "_" + law
 
 
 def run(cmd, **kw):
     return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
 
 
-def compile_object(c_file, out, flags, cc=("gcc",)):
-    gen, src = sources()
+def compile_object(c_file, out, flags, cc=("gcc",), law="resolved"):
+    gen, src = sources(law)
     r = run(list(cc) + flags + [f"-I{src}", f"-I{RUNTIME}", "-c", c_file, "-o", out])
     if r.returncode:
         raise RuntimeError(f"compile of {c_file} failed:\n{r.stderr}")
     return out
 
 
-def harness(name, with_step, flags=SANITIZE, tag="", runtime=RUNTIME):
-    """Build host/c/<name>.c (default: under the sanitizers); returns the executable."""
-    gen, src = sources()
-    out = BUILD / (name + tag)
+def harness(name, with_step, flags=SANITIZE, tag="", runtime=RUNTIME, law="resolved"):
+    """Build host/c/<name>.c (default: under the sanitizers; for resolved_fd with -DRMC_FUZZ_FD); returns the
+    executable."""
+    gen, src = sources(law)
+    out = BUILD / (name + _law_tag(law) + tag)
     files = [HARNESS / f"{name}.c", runtime / "rmc_fx_runtime.c"] + ([gen] if with_step else [])
-    r = run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror"] + list(flags) + [f"-I{src}", f"-I{runtime}"] + files
-            + ["-lm", "-o", out])
+    defines = ["-DRMC_FUZZ_FD"] if fixed.history(law) else []
+    r = run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror"] + list(flags) + defines + [f"-I{src}", f"-I{runtime}"]
+            + files + ["-lm", "-o", out])
     if r.returncode:
         raise RuntimeError(f"build of {name} failed:\n{r.stderr}")
     return out
@@ -57,10 +64,11 @@ def runtime_check(n=200000):
     return [json.loads(line) for line in r.stdout.splitlines() if line.strip()], r.returncode, r.stderr
 
 
-def fuzz(n=20000, seed=1, flags=SANITIZE, tag="", runtime=RUNTIME):
-    """(summary dict or None, exit status, stderr) of the fuzz (default: under the sanitizers); runtime: the
-    directory of the runtime sources to build the step with (MAIN_RUNTIME: main's, for old-vs-new digests)."""
-    r = run([harness("fx_fuzz", True, flags, tag, runtime), n, seed])
+def fuzz(n=20000, seed=1, flags=SANITIZE, tag="", runtime=RUNTIME, law="resolved"):
+    """(summary dict or None, exit status, stderr) of the fuzz of law's step (default: under the sanitizers);
+    runtime: the directory of the runtime sources to build the step with (MAIN_RUNTIME: main's, for old-vs-new
+    digests)."""
+    r = run([harness("fx_fuzz", True, flags, tag, runtime, law), n, seed])
     line = r.stdout.strip().splitlines()[-1] if r.stdout.strip() else ""
     return (json.loads(line) if line.startswith("{") else None), r.returncode, r.stderr
 
@@ -92,12 +100,12 @@ def have_arm():
     return shutil.which("arm-none-eabi-gcc") is not None
 
 
-def m0plus_objects(opt="-O2"):
+def m0plus_objects(opt="-O2", law="resolved"):
     """Cortex-M0+ objects of the step and the runtime; returns their paths."""
-    gen, _ = sources()
+    gen, _ = sources(law)
     cc = M0PLUS[:-1] + [opt]
-    return [compile_object(gen, BUILD / f"m0_step{opt}.o", STRICT, cc),
-            compile_object(RUNTIME / "rmc_fx_runtime.c", BUILD / f"m0_runtime{opt}.o", STRICT, cc)]
+    return [compile_object(gen, BUILD / f"m0_step{_law_tag(law)}{opt}.o", STRICT, cc, law),
+            compile_object(RUNTIME / "rmc_fx_runtime.c", BUILD / f"m0_runtime{opt}.o", STRICT, cc, law)]
 
 
 def undefined_symbols(obj, nm="arm-none-eabi-nm"):
@@ -122,8 +130,8 @@ def sizes(objs):
 
 def main(argv):
     what, n = argv[0], int(argv[1])
-    if what == "fuzz":
-        summary, rc, err = fuzz(n, int(argv[2]) if len(argv) > 2 else 1)
+    if what == "fuzz":  # fuzz N [seed [law]]
+        summary, rc, err = fuzz(n, int(argv[2]) if len(argv) > 2 else 1, law=argv[3] if len(argv) > 3 else "resolved")
     else:
         summary, rc, err = runtime_check(n)
     print(json.dumps(summary, indent=1))

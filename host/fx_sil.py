@@ -7,6 +7,8 @@ reference's recorded inputs. The figures of issue 5:
 - pos_rms_diff_mm, orient_rms_diff_rad: RMS over the plant samples of the difference between the two closed loops'
   end-effector positions (norm, mm) and orientations (norm of the wrapped angle differences, rad);
 - saturations: control steps of the fixed-point controller that reported RMC_STATUS_SATURATED (both loops).
+law: "resolved" (exact feedforward) or "resolved_fd" (difference feedforward), each against its own double reference
+(host.sim.make_controller(law)).
 """
 import numpy as np
 
@@ -19,16 +21,16 @@ from .fx import STATUS, FxController
 SATURATED = STATUS["RMC_STATUS_SATURATED"]
 
 
-def controller_for(trajectory, instrument=False):
-    return FxController(k1=laws.DEFAULT_K1, psi_hold=sim.initial_heading(trajectory), instrument=instrument)
+def controller_for(trajectory, instrument=False, law="resolved"):
+    return FxController(k1=laws.DEFAULT_K1, psi_hold=sim.initial_heading(trajectory), instrument=instrument, law=law)
 
 
-def run(trajectory, ideal=False, duration=None, seed=0):
-    ref = sim.simulate(sim.make_controller("resolved", trajectory=trajectory), trajectory, duration, ideal, seed)
-    fxc = controller_for(trajectory)
+def run(trajectory, ideal=False, duration=None, seed=0, law="resolved"):
+    ref = sim.simulate(sim.make_controller(law, trajectory=trajectory), trajectory, duration, ideal, seed)
+    fxc = controller_for(trajectory, law=law)
     fx = sim.simulate(fxc, trajectory, duration, ideal, seed)
     closed_sat = int(np.sum((fx.ctrl_flags & SATURATED) != 0))
-    replay = controller_for(trajectory)
+    replay = controller_for(trajectory, law=law)
     eta_d = np.empty_like(ref.ctrl_eta_d)
     xi = np.empty_like(ref.ctrl_xi)
     replay_sat = 0
@@ -41,7 +43,7 @@ def run(trajectory, ideal=False, duration=None, seed=0):
     dpos = np.linalg.norm(fx.rho[:, 0:3] - ref.rho[:, 0:3], axis=1) * 1000.0
     dori = np.linalg.norm(wrap_np(fx.rho[:, 3:6] - ref.rho[:, 3:6]), axis=1)
     return {
-        "variant": "fx", "trajectory": ref.trajectory, "ideal": bool(ideal), "steps": int(len(ref.ctrl_t)),
+        "variant": "fx", "law": law, "trajectory": ref.trajectory, "ideal": bool(ideal), "steps": int(len(ref.ctrl_t)),
         "max_joint_target_err_rad": float(dq.max()),
         "max_heading_target_err_rad": float(dpsi.max()),
         "max_base_target_err_m": float(np.abs(eta_d[:, :2] - ref.ctrl_eta_d[:, :2]).max()),
