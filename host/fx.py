@@ -90,6 +90,21 @@ class FxController:
         get = lambda f, n: np.array(list(getattr(self.out, f)[0:n]), dtype=float) / 2.0 ** self.fr[f]  # noqa: E731
         return get("xi", 9), get("kappa", 10), get("eta_d", 9), status
 
+    def load_sample(self, inputs, i):
+        """Set the state from sample i of a range-analysis batch (codegen.ranges.sample_inputs: one array per
+        Function input, state fields from the fifth on, in the law's input order)."""
+        from codegen import domain as D
+        names = list(D.input_fields(self.law))
+        for name in names[4:]:
+            x = inputs[names.index(name)][i]
+            if name == "branch":
+                for j in range(3):
+                    self.state.branch[j] = int(x[j])
+            elif len(x) > 1:
+                getattr(self.state, name)[0:len(x)] = self.q(x, name)
+            else:
+                setattr(self.state, name, self.q(x[0], name))
+
     def node_saturations(self, k):
         return getattr(self.lib, f"{self.prefix}_node_saturations")(k)
 

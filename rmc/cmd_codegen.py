@@ -14,8 +14,10 @@ def variant_of(text, law):
         raise UsageError(f"argument --variant: {text!r} is not one of {', '.join(VARIANT_CHOICES)}")
     if law not in LAWS:
         raise UsageError(f"argument --law: {law!r} is not one of {', '.join(LAWS)}")
-    if v == "fx" and law != "resolved":
-        raise UsageError(f"argument --law: the fixed-point variant exists for 'resolved' only, not {law!r}")
+    from .cmd_fixed import FIXED_LAWS
+    if v == "fx" and law not in FIXED_LAWS:
+        raise UsageError(f"argument --law: the fixed-point variant exists for {', '.join(map(repr, FIXED_LAWS))} "
+                         f"only, not {law!r}")
     return v
 
 
@@ -24,8 +26,8 @@ def cmd_codegen(args):
     variant = variant_of(args.variant, args.law)
     if variant == "fx":  # its own generator (codegen/fixed.py, issue 5)
         from .cmd_fixed import result, write_fixed
-        paths = write_fixed(args.out)
-        emit(args, result(paths), text="\n".join(str(p) for p in paths))
+        paths = write_fixed(args.out, args.law)
+        emit(args, result(paths, args.law), text="\n".join(str(p) for p in paths))
         return
     try:
         paths = write.write(args.out, write.files(args.law, variant))
@@ -39,12 +41,14 @@ def cmd_sil(args):
     from host import sil
 
     from .cmd_sim import check_reachable, load_trajectory
-    variant = variant_of(args.variant, "resolved")
+    variant = variant_of(args.variant, args.law)
+    if variant != "fx" and args.law != "resolved":
+        raise UsageError(f"argument --law: rmc sil runs {args.law!r} for the fixed variant only")
     trajectory = load_trajectory(args.trajectory)
     check_reachable(trajectory)
     if variant == "fx":
         from host import fx_sil
-        result = fx_sil.run(trajectory, ideal=args.ideal)
+        result = fx_sil.run(trajectory, ideal=args.ideal, law=args.law)
     else:
         result = sil.run(variant, trajectory, ideal=args.ideal)
     emit(args, result, text="\n".join(f"{k}: {v}" for k, v in result.items()))
@@ -53,7 +57,7 @@ def cmd_sil(args):
 def register(sub):
     p = sub.add_parser("codegen", help="write a controller's C sources, header, golden vectors and example main.c")
     p.add_argument("--variant", required=True, help="f64|f32|fx (aliases double|float|fixed)")
-    p.add_argument("--law", default="resolved", help="resolved (default) or pinv (f64, f32 only)")
+    p.add_argument("--law", default="resolved", help="resolved (default), resolved_fd, or pinv (f64, f32 only)")
     p.add_argument("--out", required=True, help="output directory (created; files replaced atomically)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_codegen)
@@ -62,6 +66,7 @@ def register(sub):
     p.add_argument("--variant", required=True, help="f64|f32|fx (aliases double|float|fixed)")
     p.add_argument("--trajectory", required=True, help="a built-in trajectory name or a CSV file")
     p.add_argument("--ideal", action="store_true", help="ideal plant (no actuator limits or noise)")
+    p.add_argument("--law", default="resolved", help="resolved (default); resolved_fd with --variant fixed")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sil)
 

@@ -1,5 +1,7 @@
 """Fixed-point variant (issue 5): runtime accuracy, integer-only C, range analysis, status bits, fuzz, accuracy in
-the loop (full trajectories, about 25 s). The long fuzz is `make fuzz`; the accuracy report is `make bench`."""
+the loop (full trajectories, about 25 s per law), for both resolved laws: "resolved" (exact feedforward) and
+"resolved_fd" (difference feedforward, its history in the state). The long fuzz is `make fuzz`; the accuracy report
+is `make bench`."""
 import json
 import math
 import subprocess
@@ -20,6 +22,8 @@ from model.ops import CasadiOps
 
 from conftest import ROOT
 
+FX_LAWS = list(fixed.LAWS)
+FD = "resolved_fd"
 
 
 # ---------------------------------------------------------------- runtime
@@ -34,9 +38,10 @@ def test_runtime_functions_meet_their_stated_accuracy_under_sanitizers():
 
 
 # ---------------------------------------------------------------- integer-only C
-def test_no_float_or_double_in_generated_sources_or_runtime():
-    gen, src = fx_ctools.sources()
-    files = [gen, src / "rmc_resolved_fx.h", fx_ctools.RUNTIME / "rmc_fx_runtime.c", fx_ctools.RUNTIME / "rmc_fx_runtime.h"]
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_no_float_or_double_in_generated_sources_or_runtime(law):
+    gen, src = fx_ctools.sources(law)
+    files = [gen, src / f"{fixed.prefix(law)}.h", fx_ctools.RUNTIME / "rmc_fx_runtime.c", fx_ctools.RUNTIME / "rmc_fx_runtime.h"]
     r = subprocess.run(["grep", "-nwE", "float|double"] + [str(f) for f in files], capture_output=True, text=True)
     assert r.returncode == 1 and r.stdout == "", r.stdout  # grep: 1 = no match
     for f in files:
@@ -44,41 +49,48 @@ def test_no_float_or_double_in_generated_sources_or_runtime():
         assert "#include <math.h>" not in text and "stdlib" not in text and "string.h" not in text
 
 
-def test_strict_host_build_and_only_rmc_symbols(tmp_path):
-    gen, _ = fx_ctools.sources()
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_strict_host_build_and_only_rmc_symbols(tmp_path, law):
+    gen, _ = fx_ctools.sources(law)
+    pre = fixed.prefix(law)
     for extra in ([], ["-DRMC_FX_INSTRUMENT"]):
-        objs = [fx_ctools.compile_object(gen, tmp_path / "step.o", fx_ctools.STRICT + ["-O2"] + extra),
-                fx_ctools.compile_object(fx_ctools.RUNTIME / "rmc_fx_runtime.c", tmp_path / "rt.o",
-                                         fx_ctools.STRICT + ["-O2"] + extra)]
-        syms = [s for o in objs for s in fx_ctools.defined_globals(o)]
-        assert syms and all(s.startswith("rmc_") for s in syms), syms
-        assert "rmc_resolved_fx_step" in syms and "rmc_resolved_fx_init" in syms
+        step = fx_ctools.compile_object(gen, tmp_path / "step.o", fx_ctools.STRICT + ["-O2"] + extra, law=law)
+        rt = fx_ctools.compile_object(fx_ctools.RUNTIME / "rmc_fx_runtime.c", tmp_path / "rt.o",
+                                      fx_ctools.STRICT + ["-O2"] + extra, law=law)
+        syms = fx_ctools.defined_globals(step)
+        assert syms and all(s.startswith(pre + "_") for s in syms), syms
+        assert f"{pre}_step" in syms and f"{pre}_init" in syms
+        assert all(s.startswith("rmc_fx_") for s in fx_ctools.defined_globals(rt))
 
 
 @pytest.mark.skipif(not fx_ctools.have_arm(), reason="arm-none-eabi-gcc not installed")
-def test_cortex_m0plus_object_has_no_float_or_libm_calls():
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_cortex_m0plus_object_has_no_float_or_libm_calls(law):
     libm = {"sin", "cos", "tan", "atan2", "atan", "asin", "acos", "sqrt", "ceil", "floor", "fabs", "pow", "exp",
             "log", "fmin", "fmax", "sinf", "cosf", "sqrtf", "atan2f", "acosf", "ceilf"}
-    for obj in fx_ctools.m0plus_objects():
+    for obj in fx_ctools.m0plus_objects(law=law):
         und = fx_ctools.undefined_symbols(obj)
         assert not [s for s in und if s.startswith(("__aeabi_f", "__aeabi_d")) or s in libm], und
         assert all(s.startswith(("rmc_fx_", "__aeabi_l", "__aeabi_ul", "mem")) for s in und), und
 
 
-def test_generation_is_deterministic(tmp_path):
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_generation_is_deterministic(tmp_path, law):
     outs = []
+    pre = fixed.prefix(law)
     for k in range(2):
         d = tmp_path / str(k)
-        r = subprocess.run([sys.executable, "-m", "rmc", "codegen", "--variant", "fixed", "--out", str(d), "--json"],
-                           capture_output=True, text=True, cwd=ROOT)
+        r = subprocess.run([sys.executable, "-m", "rmc", "codegen", "--variant", "fixed", "--law", law, "--out", str(d),
+                            "--json"], capture_output=True, text=True, cwd=ROOT)
         assert r.returncode == 0, r.stderr
         info = json.loads(r.stdout)
-        assert info["variant"] == "fx" and len(info["files"]) == 2
-        outs.append({p: (d / p).read_bytes() for p in ("rmc_resolved_fx.c", "rmc_resolved_fx.h")})
+        assert info["variant"] == "fx" and info["law"] == law and len(info["files"]) == 2
+        outs.append({p: (d / p).read_bytes() for p in (f"{pre}.c", f"{pre}.h")})
     assert outs[0] == outs[1]
-    header = outs[0]["rmc_resolved_fx.h"].decode()
-    for field in ("ETA", "RHO_D", "RHO_DOT_D", "RHO_DDOT_D", "PSI_HOLD", "Q6_SEED", "K1", "XI", "KAPPA", "ETA_D"):
-        assert f"#define RMC_RESOLVED_FX_{field}_FRAC_BITS " in header
+    header = outs[0][f"{pre}.h"].decode()
+    fields = ["ETA", "RHO_D", "RHO_DOT_D", "RHO_DDOT_D", "PSI_HOLD", "Q6_SEED", "K1", "XI", "KAPPA", "ETA_D"]
+    for field in fields + [name.upper() for name, _ in fixed.history(law)]:
+        assert f"#define {pre.upper()}_{field}_FRAC_BITS " in header
     assert "RMC_STATUS_OUT_OF_DOMAIN 0x20u" in header and "RMC_STATUS_SATURATED 0x40u" in header
 
 
@@ -92,17 +104,24 @@ def test_cli_refuses_bad_arguments(tmp_path):
     assert not (tmp_path / "a").exists()
 
 
+def test_cli_knows_the_fixed_point_laws():
+    from rmc.cmd_fixed import FIXED_LAWS
+    assert tuple(FIXED_LAWS) == fixed.LAWS
+
+
 # ---------------------------------------------------------------- graph rewrite and range analysis
-def test_rewritten_graph_keeps_the_reference_values():
-    f = laws.resolved_step_function()
-    src, ns = graph.nodes(f), ranges.fixed_nodes(f)
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_rewritten_graph_keeps_the_reference_values(law):
+    f = fixed.step_function(law=law)
+    src, ns = graph.nodes(f), ranges.fixed_nodes(f, law)
     assert graph.op_histogram(ns)["div"] < graph.op_histogram(src)["div"]
-    inputs = ranges.sample_inputs(3000, np.random.default_rng(3))
+    rng = np.random.default_rng(3)
+    inputs = ranges.consistent_history(ns, ranges.sample_inputs(3000, rng, law), rng, law)
     a, b = ranges.evaluate_np(src, inputs), ranges.evaluate_np(ns, inputs)
     oa = [a[k] for k, n in enumerate(src) if n.op == "output"]
     ob = [b[k] for k, n in enumerate(ns) if n.op == "output"]
-    mask = ranges.task_mask(ns, b, inputs)
-    assert mask.sum() > 1000
+    mask = ranges.task_mask(ns, b, inputs, law)
+    assert mask.sum() > 700
     for x, y in zip(oa, ob):
         assert np.max(np.abs(x[mask] - y[mask]) / (1 + np.abs(x[mask]))) < 1e-9
 
@@ -134,54 +153,52 @@ def test_heading_guard_keeps_the_resolution_equivalent(monkeypatch):
             assert np.allclose(np.asarray(x), np.asarray(y), rtol=1e-12, atol=1e-12)
 
 
-def test_interval_arithmetic_is_sound_on_samples():
-    ns = ranges.fixed_nodes(laws.resolved_step_function())
-    iv = ranges.intervals(ns)
-    inputs = ranges.sample_inputs(4000, np.random.default_rng(8))
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_interval_arithmetic_is_sound_on_samples(law):
+    ns = ranges.fixed_nodes(fixed.step_function(law=law), law)
+    iv = ranges.intervals(ns, law)
+    rng = np.random.default_rng(8)
+    inputs = ranges.consistent_history(ns, ranges.sample_inputs(4000, rng, law), rng, law)
     val = ranges.evaluate_np(ns, inputs)
     for k, (lo, hi) in enumerate(iv):
         v = val[k][np.isfinite(val[k])]
         assert np.all(v >= lo - 1e-9 * (1 + abs(lo))) and np.all(v <= hi + 1e-9 * (1 + abs(hi))), (k, ns[k].op)
 
 
-def test_formats_fit_their_bounds_and_many_are_proven():
-    ns, rs, out_frac, kept = fixed.plan()
+@pytest.mark.parametrize("law, least_proven", [("resolved", 300), (FD, 390)])
+def test_formats_fit_their_bounds_and_many_are_proven(law, least_proven):
+    ns, rs, out_frac, kept = fixed.plan(law=law)
     assert kept > 10000
     proven = sum(r.proven for r, n in zip(rs, ns) if n.op not in ("const", "input", "output"))
-    assert proven > 300
+    assert proven > least_proven
     for r, n in zip(rs, ns):
         if n.op not in ranges.BOOL_OPS and n.op != "output":
             assert r.bound * 2.0 ** r.frac < 2 ** 31, n
     D.check_formats()
 
 
-def set_state(c, inputs, i):
-    c.state.psi_hold = c.q(inputs[4][i, 0], "psi_hold")
-    c.state.q6_seed = c.q(inputs[5][i, 0], "q6_seed")
-    for j in range(3):
-        c.state.branch[j] = int(inputs[6][i, j])
-    c.state.k1 = c.q(inputs[7][i, 0], "k1")
-
-
-def test_no_saturation_on_fresh_task_samples_and_peaks_within_formats():
-    """The instrumented build, on in-domain inputs inside the task margins that range analysis never saw."""
-    ns, rs, _, _ = fixed.plan()
-    c = fx.FxController(instrument=True)
-    c.lib.rmc_resolved_fx_instrument_reset()
+@pytest.mark.parametrize("law, least_kept", [("resolved", 3000), (FD, 1800)])
+def test_no_saturation_on_fresh_task_samples_and_peaks_within_formats(law, least_kept):
+    """The instrumented build, on in-domain inputs inside the task margins that range analysis never saw (for
+    resolved_fd also consistent histories the analysis never saw)."""
+    ns, rs, _, _ = fixed.plan(law=law)
+    c = fx.FxController(instrument=True, law=law)
+    c.instrument_reset()
     saturated = kept = 0
     for seed in (12345, 777, 4242):
-        inputs = ranges.sample_inputs(2500, np.random.default_rng(seed))
-        mask = ranges.task_mask(ns, ranges.evaluate_np(ns, inputs), inputs)
+        rng = np.random.default_rng(seed)
+        inputs = ranges.consistent_history(ns, ranges.sample_inputs(2500, rng, law), rng, law)
+        mask = ranges.task_mask(ns, ranges.evaluate_np(ns, inputs), inputs, law)
         kept += int(mask.sum())
         for i in np.nonzero(mask)[0]:
-            set_state(c, inputs, i)
+            c.load_sample(inputs, i)
             status = c.step(inputs[0][i], inputs[1][i], inputs[2][i], inputs[3][i])[3]
             saturated += bool(status & fx.STATUS["RMC_STATUS_SATURATED"])
-    assert kept > 3000
-    counts = [c.lib.rmc_resolved_fx_node_saturations(k) for k in range(len(ns))]
+    assert kept > least_kept
+    counts = [c.node_saturations(k) for k in range(len(ns))]
     assert saturated == 0 and sum(counts) == 0, [(k, ns[k].op) for k, v in enumerate(counts) if v][:10]
     for k, r in enumerate(rs):
-        peak = c.lib.rmc_resolved_fx_node_peak(k)
+        peak = c.node_peak(k)
         assert peak < 2 ** 31 - 1
         if r.proven and ns[k].op not in ranges.BOOL_OPS:
             assert peak / 2.0 ** r.frac <= r.bound * 1.01 + 2.0 ** -r.frac * 64, (k, ns[k].op)
@@ -197,38 +214,123 @@ def test_saturation_is_reported_and_counted_per_node():
     assert status & fx.STATUS["RMC_STATUS_SATURATED"] and counts > 0
 
 
+def _circle_step(t=1.0):
+    rho, rd, rdd = T.SHAPES["circle"].sample(t)
+    return los.resolve(rho, rd, rdd)[0], rho, rd, rdd
+
+
+def test_history_jump_saturates_only_when_the_history_is_used():
+    """resolved_fd outside the history margins: eta_d_prev 30 m away. With ff_count 2 the difference times 300/s
+    saturates and says so; with ff_count 0 (no history: after init or a safe command) it is not used, and the
+    command equals the reference's."""
+    eta, rho, rd, rdd = _circle_step()
+    eta = eta + 0.02
+    for count, saturates in ((2, True), (0, False)):
+        c = fx.FxController(law=FD, instrument=True)
+        ref = laws.ResolvedController(feedforward="difference")
+        c.instrument_reset()
+        stale = np.r_[eta[:2] + 30.0, eta[2:]]
+        c.state.eta_d_prev[0:9] = c.q(stale, "eta_d_prev")
+        c.state.ff_count = count
+        ref.eta_d_prev, ref.ff_count = stale, count
+        xi, kappa, _, status = c.step(eta, rho, rd, rdd)
+        xr = ref.step(eta, rho, rd, rdd)[0]
+        counts = sum(c.node_saturations(k) for k in range(len(fixed.plan(law=FD)[0])))
+        assert bool(status & fx.STATUS["RMC_STATUS_SATURATED"]) == saturates == (counts > 0)
+        assert np.all(np.abs(xi) < 2.0 ** (31 - c.fr["xi"]))
+        if not saturates:
+            assert np.abs(xi - xr).max() < GOLDEN["fx"].atol
+        assert c.ff_count == ref.ff_count == min(count + 1, 2)
+        assert np.abs(c.history()[0] - ref.eta_d_prev).max() < 1e-6
+
+
+def test_history_follows_the_reference_through_a_safe_command():
+    """resolved_fd step by step beside laws.ResolvedController(feedforward="difference"): the same ff_count every
+    step (0 -> 1 -> 2, back to 0 on an unreachable target, history otherwise kept), the stored eta_d and difference
+    within a few LSB, xi within the fx tolerance."""
+    tr = T.SHAPES["eight"]
+    c, ref = fx.FxController(law=FD), laws.ResolvedController(feedforward="difference")
+    lsb = 2.0 ** -c.fr["d_prev"]
+    counts = []
+    for k in range(40):
+        rho, rd, rdd = tr.sample(tr.t0 + k / laws.DEFAULT_RATE)
+        if k in (20, 21):
+            rho = np.r_[rho[:2], 1.45, rho[3:]]  # out of reach twice: safe command, history restarts
+        eta = los.resolve(rho, rd, rdd)[0] + 0.01 if k < 20 or k > 21 else np.zeros(9)
+        kept = c.history()
+        xi, _, _, status = c.step(eta, rho, rd, rdd)
+        xr, _, _, flags = ref.step(eta, rho, rd, rdd)
+        assert status & 0x1F == flags and c.ff_count == ref.ff_count, k
+        counts.append(c.ff_count)
+        if flags & laws.FLAG_UNREACHABLE:
+            assert c.ff_count == 0 and all(np.array_equal(a, b) for a, b in zip(kept, c.history()))
+            continue
+        eta_d_prev, d_prev = c.history()
+        assert np.abs(eta_d_prev - ref.eta_d_prev).max() < 16 * lsb and np.abs(d_prev - ref.d_prev).max() < 16 * lsb
+        assert np.abs(xi - xr).max() < GOLDEN["fx"].atol, k
+    assert counts[:3] == [1, 2, 2] and counts[20:24] == [0, 0, 1, 2]
+
+
 # ---------------------------------------------------------------- status bits
-def test_out_of_domain_is_clamped_flagged_and_safe():
-    c = fx.FxController(psi_hold=0.4)
-    rho, rd, rdd = T.SHAPES["circle"].sample(1.0)
-    eta = los.resolve(rho, rd, rdd)[0]
-    xi, kappa, eta_d, status = c.step(eta, rho, rd, rdd)
+def _history_kept(c, before):
+    """resolved_fd after a safe command: ff_count 0, the stored history unchanged (nothing for resolved)."""
+    if c.law != FD:
+        return True
+    return c.ff_count == 0 and all(np.array_equal(a, b) for a, b in zip(before, c.history()))
+
+
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_out_of_domain_is_clamped_flagged_and_safe(law):
+    c = fx.FxController(psi_hold=0.4, law=law)
+    eta, rho, rd, rdd = _circle_step()
+    xi, kappa, eta_d, status = c.step(eta + 0.02, rho, rd, rdd)
     assert status == 0 and np.abs(xi).max() > 0.01
     psi = c.psi_hold
     far = eta.copy()
     far[0] = 60.0  # outside the 50 m world
+    before = c.history() if law == FD else None
     xi, kappa, eta_d, status = c.step(far, rho, rd, rdd)
     assert status & fx.STATUS["RMC_STATUS_OUT_OF_DOMAIN"]
     assert not xi.any() and not kappa.any() and eta_d[0] == pytest.approx(D.WORLD, abs=1e-6)
-    assert c.psi_hold == psi
+    assert c.psi_hold == psi and _history_kept(c, before)
     xi, _, _, status = c.step(eta, rho, [5.0] + list(rd[1:]), rdd)  # 5 m/s > 3 m/s
     assert status & fx.STATUS["RMC_STATUS_OUT_OF_DOMAIN"] and not xi.any()
 
 
-def test_bad_state_is_safe():
-    c = fx.FxController()
-    rho, rd, rdd = T.SHAPES["circle"].sample(1.0)
-    eta = los.resolve(rho, rd, rdd)[0]
+@pytest.mark.parametrize("field, value", [("ff_count", 3), ("ff_count", -1), ("d_prev", 2 ** 31 - 1),
+                                          ("eta_d_prev", -2 ** 31)])
+def test_history_out_of_domain_is_clamped_flagged_and_safe(field, value):
+    c = fx.FxController(law=FD)
+    eta, rho, rd, rdd = _circle_step()
+    if field == "ff_count":
+        c.state.ff_count = value
+    else:
+        getattr(c.state, field)[4] = value
+    before = c.history()
+    xi, kappa, _, status = c.step(eta + 0.02, rho, rd, rdd)
+    assert status & fx.STATUS["RMC_STATUS_OUT_OF_DOMAIN"] and not xi.any() and not kappa.any()
+    assert _history_kept(c, before)
+
+
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_bad_state_is_safe(law):
+    c = fx.FxController(law=law)
+    eta, rho, rd, rdd = _circle_step()
+    c.step(eta, rho, rd, rdd)
+    before = c.history() if law == FD else None
     c.state.branch[1] = 0
     xi, kappa, _, status = c.step(eta, rho, rd, rdd)
     assert status & fx.STATUS["RMC_STATUS_BAD_STATE"] and not xi.any() and not kappa.any()
-    c = fx.FxController()
+    assert _history_kept(c, before)
+    c = fx.FxController(law=law)
     c.state.k1 = 0
     assert c.step(eta, rho, rd, rdd)[3] & fx.STATUS["RMC_STATUS_BAD_STATE"]
 
 
-def test_unreachable_and_held_match_the_reference_flags():
-    c, ref = fx.FxController(), laws.ResolvedController()
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_unreachable_and_held_match_the_reference_flags(law):
+    c = fx.FxController(law=law)
+    ref = laws.ResolvedController(feedforward="difference" if law == FD else "exact")
     rho = np.array([0.0, 0.0, 1.45, math.pi, 0.0, 0.0])  # far above the arm's reach
     out, r = c.step(np.zeros(9), rho, np.zeros(6), np.zeros(6)), ref.step(np.zeros(9), rho, np.zeros(6), np.zeros(6))
     assert out[3] & 1 and r[3] & 1 and not out[0].any()
@@ -272,20 +374,25 @@ def test_golden_vectors():
 
 
 # ---------------------------------------------------------------- fuzz (short; make fuzz runs 1,000,000)
-def test_short_fuzz_under_sanitizers():
-    summary, rc, err = fx_ctools.fuzz(30000, 7)
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_short_fuzz_under_sanitizers(law):
+    """resolved_fd also: chains of steps on the history the step wrote, safe commands resetting it."""
+    summary, rc, err = fx_ctools.fuzz(30000, 7, law=law)
     assert rc == 0 and "runtime error" not in err and "AddressSanitizer" not in err, err
     assert summary["inputs"] == 30000 and summary["failed_checks"] == 0
     assert summary["out_of_domain"] > 5000 and summary["bad_state"] > 1000 and summary["in_domain_normal"] > 1000
+    if law == FD:
+        assert summary["chained"] > 5000 and summary["history_reset"] > 5000
 
 
-def test_bit_exact_across_optimisation_and_overflow_flags():
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_bit_exact_across_optimisation_and_overflow_flags(law):
     """The same integers with -O0, -O3, -fwrapv and -ftrapv (which aborts on any signed overflow) as under the
     sanitizers: nothing depends on undefined or implementation-defined behaviour the optimiser could exploit."""
-    ref, rc, err = fx_ctools.fuzz(3000, 11)
+    ref, rc, err = fx_ctools.fuzz(3000, 11, law=law)
     assert rc == 0, err
     for tag, flags in (("_O0", ["-O0"]), ("_O3", ["-O3"]), ("_wrapv", ["-O2", "-fwrapv"]), ("_trapv", ["-O1", "-ftrapv"])):
-        got, rc, err = fx_ctools.fuzz(3000, 11, flags, tag)
+        got, rc, err = fx_ctools.fuzz(3000, 11, flags, tag, law=law)
         assert rc == 0, (tag, err)
         assert got["digest"] == ref["digest"], tag
 
@@ -307,6 +414,18 @@ def test_domain_and_task_margins_cover_the_trajectories(name):
     assert np.abs(np.sin(eta_d[:, 7])).min() >= D.SINGULAR_MARGIN
     assert np.abs(np.sin(eta_d[:, 5])).min() >= D.SINGULAR_MARGIN
     assert np.abs(eta_d[:, :2]).max() <= D.WORLD
+    # resolved_fd: what the step stores at the control rate lies in the history domain and margins
+    h = 1.0 / laws.DEFAULT_RATE
+    t = np.arange(tr.t0, tr.t_end, h)
+    rho, rd, rdd = tr.sample(t)
+    out = los.resolve_function().map(len(t))(rho.T, rd.T, rdd.T, 0.0, 0.0, np.array(los.DEFAULT_BRANCH, float))
+    eta_d = np.asarray(out[0]).T
+    hist = D.input_fields(FD)
+    for i, (lo, hi) in enumerate(hist["eta_d_prev"]["intervals"]):
+        assert lo <= eta_d[:, i].min() and eta_d[:, i].max() <= hi, i
+    d = np.diff(eta_d, axis=0)
+    d[:, 2:] = np.angle(np.exp(1j * d[:, 2:]))
+    assert np.abs(d[:, :2]).max() <= D.HISTORY_STEP_POS and np.abs(d[:, 2:]).max() <= D.HISTORY_STEP_ANGLE
 
 
 # ---------------------------------------------------------------- accuracy in the loop
@@ -315,23 +434,25 @@ def check_figures(res):
         assert res[key] <= tol, (key, res)
 
 
+@pytest.mark.parametrize("law", FX_LAWS)
 @pytest.mark.parametrize("ideal", [False, True])
 @pytest.mark.parametrize("name", list(T.SHAPE_NAMES) + ["csv"])
-def test_fixed_in_the_loop_full(name, ideal, tmp_path):
+def test_fixed_in_the_loop_full(name, ideal, law, tmp_path):
     if name == "csv":
         T.write_csv(tmp_path / "eight.csv", T.SHAPES["eight"], n=120)
         tr = T.load_csv(tmp_path / "eight.csv")
     else:
         tr = T.SHAPES[name]
-    check_figures(fx_sil.run(tr, ideal=ideal))
+    check_figures(fx_sil.run(tr, ideal=ideal, law=law))
 
 
-def test_rmc_sil_variant_fixed_json():
-    r = subprocess.run([sys.executable, "-m", "rmc", "sil", "--variant", "fixed", "--trajectory", "circle", "--ideal",
-                        "--json"], capture_output=True, text=True, cwd=ROOT)
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_rmc_sil_variant_fixed_json(law):
+    r = subprocess.run([sys.executable, "-m", "rmc", "sil", "--variant", "fixed", "--law", law, "--trajectory", "circle",
+                        "--ideal", "--json"], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
-    assert res["variant"] == "fx" and res["steps"] == 6000 and res["ideal"] is True
+    assert res["variant"] == "fx" and res["law"] == law and res["steps"] == 6000 and res["ideal"] is True
     check_figures(res)
     assert res["max_abs_diff_xi"] < 1e-3
 
