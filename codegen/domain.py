@@ -9,7 +9,8 @@ TASK_MARGINS describe where range analysis may rely on samples (see codegen/rang
 the IK's derivative terms are unbounded at the wrist and elbow singularities and the line-of-sight heading rate
 is unbounded as the planar speed goes to zero, so sampled ranges are taken over in-domain inputs that keep
 |sin q5|, |sin q3| >= SINGULAR_MARGIN and a heading rate <= HEADING_RATE_MAX (or a held heading). Outside those
-margins the step still has no UB: a node that overflows saturates and sets RMC_STATUS_SATURATED.
+margins the step still has no UB: a node that overflows saturates and sets RMC_STATUS_SATURATED. resolved_fd adds
+its history (eta_d_prev, d_prev, ff_count) to the domain and history margins to the task margins (below).
 """
 import math
 

@@ -11,6 +11,8 @@
    arithmetic's dependency problem inflates some others, so a node whose interval bound is infinite or more than
    2^CAP_BITS times its sampled bound takes the sampled bound with GUARD_SAMPLED extra bits ("unproven": it can
    still overflow outside the sampled set; then it saturates and the step reports RMC_STATUS_SATURATED).
+   For resolved_fd the history enters the samples too (`consistent_history`, `history_mask`: the history margins
+   of codegen.domain), and the intervals after a sampled node start from its saturation range (see `analyse`).
 4. `formats(ns, ...)` gives each node its fraction bits f (value = int32 / 2^f): the largest f with
    bound * 2^guard < 2^31, capped where more bits cannot carry information (a sum has no more fraction bits than
    its finest operand, a product no more than its operands together).
