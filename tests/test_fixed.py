@@ -355,7 +355,8 @@ def test_exact_wrist_singularity_reports_saturation():
 # ---------------------------------------------------------------- the cost work keeps main's integers
 def test_runtime_returns_the_same_integers_as_mains():
     """Every runtime function against the runtime of main at 8d007a2 (tests/fixtures/fx_runtime_main): same
-    results and saturation counts, both with the host's 64-bit product and with the portable ARMv6-M one."""
+    results and saturation counts, both with the host's 64-bit product and with the portable ARMv6-M one; atan2,
+    acos and asin (rewritten on purpose) within the 2e-7 rad their stated accuracies allow."""
     for tag, flags in (("", fx_ctools.SANITIZE), ("_pm", ["-O1", "-g", "-DRMC_FX_PORTABLE_ARITH"]),
                        ("_pm_inl", ["-O2", "-DRMC_FX_PORTABLE_ARITH", "-DRMC_FX_NO_FORCE_INLINE"])):
         summary, rc, err = fx_ctools.runtime_same(100000, flags, tag)
@@ -363,13 +364,14 @@ def test_runtime_returns_the_same_integers_as_mains():
         assert summary["checks"] >= 2000000 and summary["differences"] == 0, (tag, summary)
 
 
-def test_step_digest_equals_the_step_built_with_mains_runtime():
-    """The generated step built with main's runtime and with the current one (host product, portable ARMv6-M
-    product, -Os) gives the same fuzz digest: every output, status and state word equal."""
-    ref, rc, err = fx_ctools.fuzz(3000, 13, runtime=fx_ctools.MAIN_RUNTIME, tag="_main")
+def test_step_digest_is_the_same_for_every_build_of_the_runtime():
+    """The generated step built with the host's 64-bit product (under the sanitizers), the portable ARMv6-M
+    product (-O2 and -Os) gives the same fuzz digest: every output, status and state word equal. (Until the
+    atan2 rewrite this compared with main's runtime at 8d007a2; its atan2 gives other integers now.)"""
+    ref, rc, err = fx_ctools.fuzz(3000, 13)
     assert rc == 0, err
-    for tag, flags in (("", fx_ctools.SANITIZE), ("_pm", ["-O2", "-DRMC_FX_PORTABLE_ARITH"]),
-                       ("_pm_os", ["-Os", "-DRMC_FX_PORTABLE_ARITH"])):
+    for tag, flags in (("_pm", ["-O2", "-DRMC_FX_PORTABLE_ARITH"]), ("_pm_os", ["-Os", "-DRMC_FX_PORTABLE_ARITH"]),
+                       ("_pm_inl", ["-O2", "-DRMC_FX_PORTABLE_ARITH", "-DRMC_FX_NO_FORCE_INLINE"])):
         got, rc, err = fx_ctools.fuzz(3000, 13, flags, tag)
         assert rc == 0, (tag, err)
         assert got["digest"] == ref["digest"], tag

@@ -85,11 +85,16 @@ int32_t rmc_fx_sqrt(int32_t a, int s, uint32_t *sat)
     return (int32_t)r;
 }
 
-/* Q31 product, rounded. Every caller's operands are below 2^31 in magnitude (t <= pi/4, z = t^2, the Horner
- * sums within [0, 1/2]) and so is the result: the exact 32x32 -> 64 product, as main's 64x64 one gave */
+/* Q31 product, rounded, of nonnegative operands. Every caller's operands are in [0, 2^31) (t <= pi/4, z = t^2,
+ * the Horner sums within [0, 1/2]) and so is the result: the unsigned 32x32 -> 64 product with the rounding bit
+ * added is the same integer as the signed product's rounded shift, without the sign corrections */
 RMC_FX_INLINE int32_t q31_mul(int32_t a, int32_t b)
 {
-    return (int32_t)rmc_fx_rshr64(rmc_fx_mul64(a, b), 31u);
+#if defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
+    return (int32_t)((rmc_fx_umul64((uint32_t)a, (uint32_t)b) + (UINT64_C(1) << 30)) >> 31);
+#else
+    return (int32_t)rmc_fx_rshr64(rmc_fx_mul64(a, b), 31u);  /* one SMULL; the same integer */
+#endif
 }
 
 /* sin and cos of t in [0, pi/4] (Q31), Taylor to t^13 / t^12 (truncation < 1e-11) */
@@ -144,6 +149,27 @@ static uint32_t magnitude(int32_t a)
     return a < 0 ? (uint32_t)(-(a + 1)) + 1u : (uint32_t)a;
 }
 
+/* floor(n 2^24 / d) for n < d < 2^31 (so the quotient has 24 bits): restoring division, one bit per step */
+static uint32_t udiv_24(uint32_t n, uint32_t d)
+{
+#if defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
+    uint32_t r = n, q = 0u;
+    int i;
+    for (i = 0; i < 24; ++i) {
+        r <<= 1;  /* r < d < 2^31: no overflow */
+        q <<= 1;
+        if (r >= d) { r -= d; q |= 1u; }
+    }
+    return q;
+#else
+    return (uint32_t)(((uint64_t)n << 24) / d);  /* the same floor; cheaper where a divide instruction helps */
+#endif
+}
+
+/* CORDIC steps, then the residual angle is below atan(2^-7) and atan(q) = q - q^3/3 + q^5/5 - ... with
+ * q^5/5 < 6e-12 rad left out */
+#define ATAN_CORDIC_STEPS 8
+
 int32_t rmc_fx_atan2(int32_t y, int32_t x)
 {
     uint32_t ax = magnitude(x), ay = magnitude(y);
@@ -158,12 +184,19 @@ int32_t rmc_fx_atan2(int32_t y, int32_t x)
     while (ax >= 0x20000000u) { ax >>= 1; ay >>= 1; }
     X = (int32_t)ax;
     Y = (int32_t)ay;
-    for (i = 0; i < 31; ++i) {  /* vectoring: rotate (X, Y) onto the x axis, accumulate the angle */
+    for (i = 0; i < ATAN_CORDIC_STEPS; ++i) {  /* vectoring: rotate (X, Y) towards the x axis, accumulate the angle */
         /* X only grows from its positive start: its floor shift is the unsigned one */
         int32_t dx = rmc_fx_asr32(Y, (unsigned)i), dy = (int32_t)((uint32_t)X >> i);
         if (Y > 0) { X += dx; Y -= dy; z += ATAN_TABLE[i]; }
         else if (Y < 0) { X -= dx; Y += dy; z -= ATAN_TABLE[i]; }
         else break;
+    }
+    if (Y != 0) {  /* the residual angle atan(Y / X), |Y / X| < 2^-7 */
+        uint32_t ry = magnitude(Y), lim = (uint32_t)X >> 7;
+        uint32_t q = udiv_24((ry < lim ? ry : lim - 1u) << 7, (uint32_t)X);  /* Y / X in Q31, < 2^24 (ry < lim) */
+        uint32_t u = q >> 8, u2 = (u * u) >> 16, cube = (u2 * u) >> 22;      /* q^3 in Q31, < 2^11 */
+        q -= (cube * 21846u) >> 16;                                          /* - q^3 / 3 */
+        z = Y > 0 ? z + q : z - q;
     }
     zi = (z >> 31) ? -(int32_t)~z - 1 : (int32_t)z;
     theta = (int32_t)rmc_fx_rshr64(zi, 2u);                 /* Q29, in [0, pi/4] */

@@ -1,5 +1,8 @@
-/* The current runtime against main's (host/c/fx_runtime_ref.c): every function must return the same integers
- * and count the same saturations, over random and edge inputs at every shift count the generator can emit.
+/* The current runtime against main's at 8d007a2 (host/c/fx_runtime_ref.c): every function must return the same
+ * integers and count the same saturations, over random and edge inputs at every shift count the generator can
+ * emit. Except atan2 (and acos, asin through it), rewritten on purpose (8 CORDIC steps and a division for the
+ * residual angle instead of 31 steps): both are within 1e-7 rad of the true angle (fx_runtime_check compares
+ * them with libm), so they may differ from each other by 2e-7 rad = 107 LSB of Q29, and saturate alike.
  * Prints one JSON object; exit status 1 on any difference. Usage: fx_runtime_same [n] */
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,6 +33,7 @@ static int64_t any64(void)
 }
 
 static long diffs = 0, checks = 0;
+#define ANGLE_APART 107  /* LSB of Q29: two results each within 1e-7 rad */
 static void same(const char *what, int64_t got, int64_t want, uint32_t sg, uint32_t sw, long k)
 {
     ++checks;
@@ -40,9 +44,22 @@ static void same(const char *what, int64_t got, int64_t want, uint32_t sg, uint3
     }
 }
 
+static void near(const char *what, int64_t got, int64_t want, uint32_t sg, uint32_t sw, long k)
+{
+    int64_t d = got - want;
+    ++checks;
+    if (d > ANGLE_APART || d < -ANGLE_APART || sg != sw) {
+        if (diffs < 10) fprintf(stderr, "%s too far apart at %ld: %lld vs %lld (sat %u vs %u)\n", what, k,
+                                (long long)got, (long long)want, sg, sw);
+        ++diffs;
+    }
+}
+
 /* NEW and REF each count into their own zeroed counter */
 #define CHECK(what, NEW, REF) do { int64_t got_, want_; g = w = 0u; got_ = (NEW); want_ = (REF); \
                                    same(what, got_, want_, g, w, k); } while (0)
+#define CHECK_NEAR(what, NEW, REF) do { int64_t got_, want_; g = w = 0u; got_ = (NEW); want_ = (REF); \
+                                        near(what, got_, want_, g, w, k); } while (0)
 
 int main(int argc, char **argv)
 {
@@ -82,9 +99,9 @@ int main(int argc, char **argv)
         ref_sincos((uint32_t)a, &s2, &c2);
         CHECK("sin", s1, s2);
         CHECK("cos", c1, c2);
-        CHECK("atan2", rmc_fx_atan2(a, b), ref_atan2(a, b));
-        CHECK("acos", rmc_fx_acos(a >> (k & 1), &g), ref_acos(a >> (k & 1), &w));
-        CHECK("asin", rmc_fx_asin(b >> (k & 1), &g), ref_asin(b >> (k & 1), &w));
+        CHECK_NEAR("atan2", rmc_fx_atan2(a, b), ref_atan2(a, b));
+        CHECK_NEAR("acos", rmc_fx_acos(a >> (k & 1), &g), ref_acos(a >> (k & 1), &w));
+        CHECK_NEAR("asin", rmc_fx_asin(b >> (k & 1), &g), ref_asin(b >> (k & 1), &w));
     }
     printf("{\"checks\": %ld, \"differences\": %ld}\n", checks, diffs);
     return diffs != 0;
