@@ -355,8 +355,8 @@ def test_exact_wrist_singularity_reports_saturation():
 # ---------------------------------------------------------------- the cost work keeps main's integers
 def test_runtime_returns_the_same_integers_as_mains():
     """Every runtime function against the runtime of main at 8d007a2 (tests/fixtures/fx_runtime_main): same
-    results and saturation counts, both with the host's 64-bit product and with the portable ARMv6-M one; atan2,
-    acos and asin (rewritten on purpose) within the 2e-7 rad their stated accuracies allow."""
+    results and saturation counts, both with the host's 64-bit product and with the portable ARMv6-M one; sincos,
+    atan2, acos and asin (rewritten on purpose) as close as their stated accuracies allow (fx_runtime_same.c)."""
     for tag, flags in (("", fx_ctools.SANITIZE), ("_pm", ["-O1", "-g", "-DRMC_FX_PORTABLE_ARITH"]),
                        ("_pm_inl", ["-O2", "-DRMC_FX_PORTABLE_ARITH", "-DRMC_FX_NO_FORCE_INLINE"])):
         summary, rc, err = fx_ctools.runtime_same(100000, flags, tag)

@@ -1,8 +1,9 @@
 /* The current runtime against main's at 8d007a2 (host/c/fx_runtime_ref.c): every function must return the same
  * integers and count the same saturations, over random and edge inputs at every shift count the generator can
- * emit. Except atan2 (and acos, asin through it), rewritten on purpose (8 CORDIC steps and a division for the
- * residual angle instead of 31 steps): both are within 1e-7 rad of the true angle (fx_runtime_check compares
- * them with libm), so they may differ from each other by 2e-7 rad = 107 LSB of Q29, and saturate alike.
+ * emit. Except the functions rewritten on purpose, whose results may differ by what their stated accuracies
+ * allow (fx_runtime_check compares them with libm), and which must saturate alike: atan2 (and acos, asin
+ * through it; 8 CORDIC steps and a division instead of 31 steps), each within 1e-7 rad, so 2e-7 rad = 107 LSB
+ * of Q29 apart; sincos (a table and a short series instead of Taylor to t^13), each within 4e-9, so 9 LSB of Q30.
  * Prints one JSON object; exit status 1 on any difference. Usage: fx_runtime_same [n] */
 #include <stdio.h>
 #include <stdlib.h>
@@ -34,6 +35,7 @@ static int64_t any64(void)
 
 static long diffs = 0, checks = 0;
 #define ANGLE_APART 107  /* LSB of Q29: two results each within 1e-7 rad */
+#define TRIG_APART 9     /* LSB of Q30: two results each within 4e-9 */
 static void same(const char *what, int64_t got, int64_t want, uint32_t sg, uint32_t sw, long k)
 {
     ++checks;
@@ -44,11 +46,11 @@ static void same(const char *what, int64_t got, int64_t want, uint32_t sg, uint3
     }
 }
 
-static void near(const char *what, int64_t got, int64_t want, uint32_t sg, uint32_t sw, long k)
+static void near(const char *what, int64_t got, int64_t want, uint32_t sg, uint32_t sw, long k, int64_t apart)
 {
     int64_t d = got - want;
     ++checks;
-    if (d > ANGLE_APART || d < -ANGLE_APART || sg != sw) {
+    if (d > apart || d < -apart || sg != sw) {
         if (diffs < 10) fprintf(stderr, "%s too far apart at %ld: %lld vs %lld (sat %u vs %u)\n", what, k,
                                 (long long)got, (long long)want, sg, sw);
         ++diffs;
@@ -58,8 +60,8 @@ static void near(const char *what, int64_t got, int64_t want, uint32_t sg, uint3
 /* NEW and REF each count into their own zeroed counter */
 #define CHECK(what, NEW, REF) do { int64_t got_, want_; g = w = 0u; got_ = (NEW); want_ = (REF); \
                                    same(what, got_, want_, g, w, k); } while (0)
-#define CHECK_NEAR(what, NEW, REF) do { int64_t got_, want_; g = w = 0u; got_ = (NEW); want_ = (REF); \
-                                        near(what, got_, want_, g, w, k); } while (0)
+#define CHECK_NEAR(what, NEW, REF, APART) do { int64_t got_, want_; g = w = 0u; got_ = (NEW); want_ = (REF); \
+                                               near(what, got_, want_, g, w, k, APART); } while (0)
 
 int main(int argc, char **argv)
 {
@@ -97,11 +99,11 @@ int main(int argc, char **argv)
         CHECK("sqrt", rmc_fx_sqrt(a, ds % 33, &g), ref_sqrt(a, ds % 33, &w));
         rmc_fx_sincos((uint32_t)a, &s1, &c1);
         ref_sincos((uint32_t)a, &s2, &c2);
-        CHECK("sin", s1, s2);
-        CHECK("cos", c1, c2);
-        CHECK_NEAR("atan2", rmc_fx_atan2(a, b), ref_atan2(a, b));
-        CHECK_NEAR("acos", rmc_fx_acos(a >> (k & 1), &g), ref_acos(a >> (k & 1), &w));
-        CHECK_NEAR("asin", rmc_fx_asin(b >> (k & 1), &g), ref_asin(b >> (k & 1), &w));
+        CHECK_NEAR("sin", s1, s2, TRIG_APART);
+        CHECK_NEAR("cos", c1, c2, TRIG_APART);
+        CHECK_NEAR("atan2", rmc_fx_atan2(a, b), ref_atan2(a, b), ANGLE_APART);
+        CHECK_NEAR("acos", rmc_fx_acos(a >> (k & 1), &g), ref_acos(a >> (k & 1), &w), ANGLE_APART);
+        CHECK_NEAR("asin", rmc_fx_asin(b >> (k & 1), &g), ref_asin(b >> (k & 1), &w), ANGLE_APART);
     }
     printf("{\"checks\": %ld, \"differences\": %ld}\n", checks, diffs);
     return diffs != 0;
