@@ -55,25 +55,47 @@ def trajectory(shape, t):
 SHAPES = ("circle", "line", "eight", "start_stop")
 
 
-def resolved_cases(rng):
-    """(inputs, state) pairs for the resolved law, in a fixed order."""
+def resolved_cases(rng, feedforward="exact"):
+    """(controller, inputs) pairs for the resolved law (feedforward "difference": resolved_fd), in a fixed order.
+
+    The difference feedforward gets two more blocks: a run of consecutive steps at its generation rate (the
+    history as the closed loop builds it), and reachable steps after the unreachable ones (history restarted)."""
+    fd = feedforward == "difference"
+
+    def controller(**kw):
+        return laws.ResolvedController(feedforward=feedforward, **kw)
     for shape in SHAPES:
-        ctrl = laws.ResolvedController()
+        ctrl = controller()
         for t in np.arange(0.0, 8.0 + 1e-9, 0.25):
             rho, rd, rdd = trajectory(shape, float(t))
             eta = los.resolve(rho, rd, rdd, psi_hold=ctrl.psi_hold)[0] + rng.normal(0, 0.02, 9)
             yield ctrl, (eta, rho, rd, rdd)
+    if fd:
+        for shape in ("circle", "eight"):
+            ctrl = controller()
+            for t in 1.0 + np.arange(12) / laws.DEFAULT_RATE:
+                rho, rd, rdd = trajectory(shape, float(t))
+                eta = los.resolve(rho, rd, rdd, psi_hold=ctrl.psi_hold)[0] + rng.normal(0, 0.02, 9)
+                yield ctrl, (eta, rho, rd, rdd)
     for branch in [(1, -1, 1), (-1, 1, -1), (1, 1, -1)]:  # other branches and gains, state not at 0
-        ctrl = laws.ResolvedController(branch=branch, k1=2.5, psi_hold=0.4, q6_seed=-0.7)
+        ctrl = controller(branch=branch, k1=2.5, psi_hold=0.4, q6_seed=-0.7)
         for t in np.arange(0.0, 4.0 + 1e-9, 0.5):
             rho, rd, rdd = trajectory("circle", float(t))
             eta = los.resolve(rho, rd, rdd, branch=branch, psi_hold=ctrl.psi_hold)[0] + rng.normal(0, 0.05, 9)
             yield ctrl, (eta, rho, rd, rdd)
-    ctrl = laws.ResolvedController(psi_hold=1.0)
+    ctrl = controller(psi_hold=1.0)
+    if fd:  # some history first, so the unreachable steps below have one to reset
+        for t in (0.99, 0.995):
+            rho, rd, rdd = trajectory("line", t)
+            yield ctrl, (los.resolve(rho, rd, rdd, psi_hold=ctrl.psi_hold)[0], rho, rd, rdd)
     for z in (1.6, -0.5, 2.5):  # out of reach: safe command, state kept
         rho, rd, rdd = trajectory("line", 1.0)
         rho[2] = z
         yield ctrl, (rng.normal(0, 0.5, 9), rho, rd, rdd)
+    if fd:  # back in reach: the history starts again
+        for t in (1.0, 1.005, 1.01):
+            rho, rd, rdd = trajectory("line", t)
+            yield ctrl, (los.resolve(rho, rd, rdd, psi_hold=ctrl.psi_hold)[0] + rng.normal(0, 0.02, 9), rho, rd, rdd)
 
 
 def pinv_cases(rng):
@@ -92,19 +114,25 @@ def pinv_cases(rng):
 def _state(law, ctrl):
     if law.name == "resolved":
         return [ctrl.psi_hold, ctrl.q6_seed, list(ctrl.branch), ctrl.k1]
+    if law.name == "resolved_fd":
+        return [ctrl.psi_hold, ctrl.q6_seed, list(ctrl.branch), ctrl.k1, ctrl.eta_d_prev, ctrl.d_prev, ctrl.ff_count]
     return [ctrl.k2]
+
+
+CASES = {"resolved": resolved_cases, "resolved_fd": lambda rng: resolved_cases(rng, "difference"),
+         "pinv": pinv_cases}
 
 
 def rows(law_name):
     """Golden vectors of a law as lists of floats (see the module docstring for the columns)."""
     law = LAWS[law_name]
     rng = np.random.default_rng(20261214)
-    cases = resolved_cases(rng) if law_name == "resolved" else pinv_cases(rng)
+    cases = CASES[law_name](rng)
     out = []
     for ctrl, inputs in cases:
         inputs = inputs[:len(law.inputs)]
         before = _state(law, ctrl)
-        if law_name == "resolved":
+        if law_name in ("resolved", "resolved_fd"):
             xi, kappa, eta_d, status = ctrl.step(*inputs)
             if status & STATUS["UNREACHABLE"]:
                 eta_d = np.array(inputs[0], dtype=float)

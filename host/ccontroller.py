@@ -97,17 +97,26 @@ class CController:
         return outputs + (status,)
 
 
-def resolved(variant="f64", strict=True, branch=None, k1=None, psi_hold=0.0, q6_seed=0.0):
+def resolved(variant="f64", strict=True, branch=None, k1=None, psi_hold=0.0, q6_seed=0.0, law="resolved"):
     """C resolved-motion controller with the protocol of model.laws.ResolvedController:
-    step(eta, rho_d, rho_dot_d, rho_ddot_d) -> (xi, kappa, eta_d, status)."""
+    step(eta, rho_d, rho_dot_d, rho_ddot_d) -> (xi, kappa, eta_d, status).
+    law "resolved_fd": the difference feedforward (its history starts empty, as after init)."""
+    if law not in ("resolved", "resolved_fd"):
+        raise ValueError(f"unknown resolved-motion law {law!r} (expected 'resolved' or 'resolved_fd')")
     state = {"psi_hold": psi_hold, "q6_seed": q6_seed}
     if branch is not None:
         state["branch"] = np.asarray(branch, dtype=np.int8)
     if k1 is not None:
         state["k1"] = k1
-    law = LAWS["resolved"]
-    prefix = cgen.prefix(law, cgen.VARIANTS[canonical_variant(variant)])
-    return CController(law, load_variant("resolved", variant), prefix, strict, **state)
+    spec = LAWS[law]
+    prefix = cgen.prefix(spec, cgen.VARIANTS[canonical_variant(variant)])
+    return CController(spec, load_variant(law, variant), prefix, strict, **state)
+
+
+def resolved_fd(variant="f64", strict=True, branch=None, k1=None, psi_hold=0.0, q6_seed=0.0):
+    """C resolved-motion controller with the difference feedforward (generated for 200 Hz), the protocol of
+    model.laws.ResolvedController(feedforward="difference")."""
+    return resolved(variant, strict, branch, k1, psi_hold, q6_seed, law="resolved_fd")
 
 
 def pinv(variant="f64", strict=True, k2=None):

@@ -15,7 +15,8 @@ def variant_of(text, law):
     if law not in LAWS:
         raise UsageError(f"argument --law: {law!r} is not one of {', '.join(LAWS)}")
     if v == "fx" and law != "resolved":
-        raise UsageError(f"argument --law: the fixed-point variant exists for 'resolved' only, not {law!r}")
+        raise UsageError(f"argument --law: the fixed-point variant exists for 'resolved' only, not {law!r}"
+                         + (" (not yet)" if law == "resolved_fd" else ""))
     return v
 
 
@@ -39,27 +40,31 @@ def cmd_sil(args):
     from host import sil
 
     from .cmd_sim import check_reachable, load_trajectory
-    variant = variant_of(args.variant, "resolved")
+    if args.law not in sil.LAWS:
+        raise UsageError(f"argument --law: {args.law!r} is not one of {', '.join(sil.LAWS)}")
+    variant = variant_of(args.variant, args.law)
     trajectory = load_trajectory(args.trajectory)
     check_reachable(trajectory)
     if variant == "fx":
         from host import fx_sil
         result = fx_sil.run(trajectory, ideal=args.ideal)
     else:
-        result = sil.run(variant, trajectory, ideal=args.ideal)
+        result = sil.run(variant, trajectory, ideal=args.ideal, law=args.law)
     emit(args, result, text="\n".join(f"{k}: {v}" for k, v in result.items()))
 
 
 def register(sub):
     p = sub.add_parser("codegen", help="write a controller's C sources, header, golden vectors and example main.c")
     p.add_argument("--variant", required=True, help="f64|f32|fx (aliases double|float|fixed)")
-    p.add_argument("--law", default="resolved", help="resolved (default) or pinv (f64, f32 only)")
+    p.add_argument("--law", default="resolved",
+                   help="resolved (default), resolved_fd (difference feedforward, 200 Hz) or pinv (these two f64, f32 only)")
     p.add_argument("--out", required=True, help="output directory (created; files replaced atomically)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_codegen)
 
     p = sub.add_parser("sil", help="closed loop with the C controller beside the Python reference")
     p.add_argument("--variant", required=True, help="f64|f32|fx (aliases double|float|fixed)")
+    p.add_argument("--law", default="resolved", help="resolved (default) or resolved_fd (f64, f32 only)")
     p.add_argument("--trajectory", required=True, help="a built-in trajectory name or a CSV file")
     p.add_argument("--ideal", action="store_true", help="ideal plant (no actuator limits or noise)")
     p.add_argument("--json", action="store_true")

@@ -9,7 +9,7 @@ import pytest
 from codegen import cgen, write
 from codegen.interface import LAWS
 
-CONTROLLERS = [(law, v) for law in ("resolved", "pinv") for v in ("f64", "f32")]
+CONTROLLERS = [(law, v) for law in ("resolved", "resolved_fd", "pinv") for v in ("f64", "f32")]
 M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-O2"]
 DOUBLE_LIBM = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "hypot", "fabs", "ceil", "floor",
                "fmin", "fmax", "exp", "log", "pow", "fmod", "copysign", "sincos"}
@@ -81,7 +81,7 @@ needs_arm = pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None,
 
 
 @needs_arm
-@pytest.mark.parametrize("law", ["resolved", "pinv"])
+@pytest.mark.parametrize("law", ["resolved", "resolved_fd", "pinv"])
 def test_cortex_m4f_float_object_has_no_double_arithmetic(generated, law):
     d = generated[law, "f32"]
     obj = compile_object("arm-none-eabi-gcc", d, f"rmc_{law}_f32", flags_of("f32") + M4)
@@ -103,7 +103,14 @@ def test_cortex_m4f_double_object_does_need_double_helpers(generated):
     assert [s for s in undefined if s.startswith("__aeabi_d")] and undefined & DOUBLE_LIBM
 
 
-@pytest.mark.parametrize("law,v", CONTROLLERS)
+# resolved_fd f32 misses the f32 golden tolerance on xi and kappa (tests/test_ccontroller.py, FD_F32_RATES):
+# its example main reports FAIL, and that is what it must do
+EXAMPLE_CASES = [pytest.param(law, v, marks=pytest.mark.xfail(strict=True, reason="resolved_fd f32: xi/kappa "
+                                                                "outside the f32 golden tolerance"))
+                 if (law, v) == ("resolved_fd", "f32") else (law, v) for law, v in CONTROLLERS]
+
+
+@pytest.mark.parametrize("law,v", EXAMPLE_CASES)
 def test_example_main_runs_golden_vectors(generated, law, v):
     d = generated[law, v]
     exe = d / "example"
@@ -185,3 +192,39 @@ def test_graph_interface_binds_every_function_input():
         f = law.function()
         assert sorted(law.bind_in) == sorted(f.name_in(i) for i in range(f.n_in()))
         assert set(law.bind_out) <= {f.name_out(i) for i in range(f.n_out())}
+
+
+@pytest.mark.parametrize("v", ["f64", "f32"])
+def test_resolved_fd_state_arrays_and_reset_rule_in_the_source(v):
+    """The difference law's array state is initialised, checked and written back element by element, and the one
+    safe-command path resets ff_count (the header says so in the state struct's comment)."""
+    files = cgen.generate("resolved_fd", v)
+    src, hdr = files[f"rmc_resolved_fd_{v}.c"], files[f"rmc_resolved_fd_{v}.h"]
+    zero = cgen.VARIANTS[v].literal(0.0)
+    init = src.split(f"_init(rmc_resolved_fd_{v}_state *s)", 1)[1].split("\n}\n", 1)[0]
+    for name in ("eta_d_prev", "d_prev"):  # element by element (an initialiser of zeros would call memset)
+        assert all(f"s->{name}[{k}] = {zero};" in init for k in range(9))
+    assert f"s->ff_count = {zero};" in init and "s->k1 = " in init and "s->branch[2] = 1;" in init
+    for name in ("eta_d_prev", "d_prev"):
+        assert f"all_finite(s->{name}, 9)" in src and f"all_finite(r->next_{name}, 9)" in src
+        assert f"s->{name}[k] = r.next_{name}[k];" in src
+    safe_path = src.split("safe_command(in, out);", 1)[1].split("return status;", 1)[0]
+    assert f"s->ff_count = {zero};" in safe_path
+    assert src.count("safe_command(in, out);") == 1  # the only way out with the safe command
+    assert re.search(r"typedef struct \{  /\* persistent state.*a safe command sets ff_count = 0 \*/", hdr)
+    for law in ("resolved", "pinv"):  # no reset in the laws without one
+        assert "reset on every safe command" not in cgen.generate(law, v)[f"rmc_{law}_{v}.c"]
+
+
+def test_codegen_cli_writes_resolved_fd_and_refuses_it_in_fixed(tmp_path, capsys):
+    from rmc.cli import main
+    for variant in ("double", "float"):
+        assert main(["codegen", "--law", "resolved_fd", "--variant", variant, "--out", str(tmp_path / variant)]) == 0
+    v = {"double": "f64", "float": "f32"}
+    for variant in ("double", "float"):
+        names = sorted(p.name for p in (tmp_path / variant).iterdir())
+        assert names == ["golden_resolved_fd.txt", "main.c", f"rmc_resolved_fd_{v[variant]}.c",
+                         f"rmc_resolved_fd_{v[variant]}.h"]
+    capsys.readouterr()
+    assert main(["codegen", "--law", "resolved_fd", "--variant", "fixed", "--out", str(tmp_path / "fx")]) == 2
+    assert "resolved_fd" in capsys.readouterr().err and not (tmp_path / "fx").exists()
