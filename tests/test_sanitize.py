@@ -3,7 +3,8 @@
 The harness starts from a nominal input (a golden-vector sample) and replaces random elements with random
 values, huge values, denormals, zeros, NaN and inf; state fields get bad branch signs and bad gains too. After
 every step it checks that the outputs are finite, that a safe-command status really returned zero rates and
-that no unknown status bit is set. Any sanitizer report aborts the run (-fno-sanitize-recover).
+that no unknown status bit is set, and that a safe command set the law's reset_on_safe fields (resolved_fd:
+ff_count = 0). Any sanitizer report aborts the run (-fno-sanitize-recover).
 """
 import shutil
 import subprocess
@@ -13,7 +14,7 @@ import pytest
 from codegen import cgen, golden, write
 from codegen.interface import LAWS, SAFE_BITS
 
-CONTROLLERS = [(law, v) for law in ("resolved", "pinv") for v in ("f64", "f32")]
+CONTROLLERS = [(law, v) for law in ("resolved", "resolved_fd", "pinv") for v in ("f64", "f32")]
 STEPS = 100000
 
 
@@ -60,6 +61,8 @@ def harness(law_name, v):
     for fl in law.state:
         if fl.ctype == "int8_t":
             L.append(f"            for (k = 0; k < {fl.size}; k++) s.{fl.name}[k] = signs[next() % 10u];")
+        elif fl.size:
+            L.append(f"            for (k = 0; k < {fl.size}; k++) s.{fl.name}[k] = value(s.{fl.name}[k]);")
         else:
             L.append(f"            s.{fl.name} = value(s.{fl.name});")
     L.append("        }")
@@ -73,6 +76,8 @@ def harness(law_name, v):
     for fl in law.outputs:
         if fl.name in ("xi", "kappa"):
             L.append(f"            for (k = 0; k < {fl.size}; k++) if (out.{fl.name}[k] != 0) bad++;")
+    for name, reset in sorted((law.reset_on_safe or {}).items()):
+        L.append(f"            if (s.{name} != ({t}){reset!r}) bad++;")
     L.append("        }")
     for fl in law.outputs:
         L.append(f"        for (k = 0; k < {fl.size}; k++) if (!isfinite(out.{fl.name}[k])) bad++;")

@@ -10,13 +10,15 @@ from model import trajectories as T
 from rmc.cli import main
 
 
+@pytest.mark.parametrize("law", sil.LAWS)
 @pytest.mark.parametrize("name", T.SHAPE_NAMES)
-def test_sil_on_the_four_shapes(name):
+def test_sil_on_the_four_shapes(name, law):
     tr = T.SHAPES[name]
-    ref = sil.reference_run(tr)
-    r64 = sil.compare("f64", tr, ref)
-    r32 = sil.compare("f32", tr, ref)
+    ref = sil.reference_run(tr, law=law)
+    r64 = sil.compare("f64", tr, ref, law=law)
+    r32 = sil.compare("f32", tr, ref, law=law)
     print(name, r64, r32)
+    assert r64["law"] == r32["law"] == law
     assert r64["steps"] == r32["steps"] == len(ref.ctrl_t) > 1000
     assert r64["max_abs_diff_xi"] <= SIL_MAX_ABS_DIFF_XI["f64"]
     assert r32["pos_rms_diff_mm"] <= SIL_POS_RMS_DIFF_MM["f32"]
@@ -32,13 +34,14 @@ def write_ellipse(path):
     path.write_text("t,x,y,z,alpha,beta,gamma\n" + "\n".join(",".join(f"{v:.17g}" for v in r) for r in cols) + "\n")
 
 
+@pytest.mark.parametrize("law", sil.LAWS)
 @pytest.mark.parametrize("variant", ["double", "float"])
-def test_sil_cli_on_a_csv_trajectory(tmp_path, capsys, variant):
+def test_sil_cli_on_a_csv_trajectory(tmp_path, capsys, variant, law):
     p = tmp_path / "ellipse.csv"
     write_ellipse(p)
-    assert main(["sil", "--variant", variant, "--trajectory", str(p), "--json"]) == 0
+    assert main(["sil", "--variant", variant, "--law", law, "--trajectory", str(p), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["steps"] == 12 * 200
+    assert out["steps"] == 12 * 200 and out["law"] == law
     if variant == "double":
         assert out["max_abs_diff_xi"] <= SIL_MAX_ABS_DIFF_XI["f64"]
     else:
@@ -52,6 +55,8 @@ def test_sil_cli_ideal_and_bad_input(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["ideal"] is True and out["pos_rms_diff_mm"] <= SIL_POS_RMS_DIFF_MM["f32"]
     assert main(["sil", "--variant", "f16", "--trajectory", "circle"]) == 2
+    assert main(["sil", "--variant", "f64", "--law", "pinv", "--trajectory", "circle"]) == 2
+    assert main(["sil", "--variant", "fixed", "--law", "resolved_fd", "--trajectory", "circle"]) == 2
     assert main(["sil", "--variant", "f64", "--trajectory", str(tmp_path / "missing.csv")]) == 2
     bad = tmp_path / "bad.csv"
     bad.write_text("t,x,y,z,alpha,beta\n0,0,0,0,0,0\n")
@@ -60,4 +65,4 @@ def test_sil_cli_ideal_and_bad_input(tmp_path, capsys):
     far.write_text("t,x,y,z,alpha,beta,gamma\n" + "\n".join(f"{t},{0.1 * t},0,2.0,3.14159,0,0" for t in range(6)) + "\n")
     assert main(["sil", "--variant", "f64", "--trajectory", str(far)]) == 1
     err = capsys.readouterr().err
-    assert err.count("\n") == 4 and all(line.startswith("rmc: ") for line in err.splitlines())
+    assert err.count("\n") == 6 and all(line.startswith("rmc: ") for line in err.splitlines())
