@@ -18,7 +18,7 @@ import sys
 from . import toolchain as tc
 
 VARIANTS = {"fixed": "fx", "float": "f32", "double": "f64"}
-LAWS = ("resolved", "pinv")
+LAWS = ("resolved", "resolved_fd", "pinv")  # resolved_fd: difference feedforward
 RUNTIME = tc.ROOT / "codegen" / "runtime"
 FIRMWARE_SOURCES = ("startup.c", "control_loop.c", "layout.c")
 # A directory holding rmc_<ctrl>.c/.h (and any helper .c named after the controller) to build instead of

@@ -113,6 +113,8 @@ class Emulator:
         uc.reg_write(R.UC_ARM_REG_LR, STUB | 1)
         self._trace = []
         if price and self._hook is None:  # the block hook costs a Python call per block: only when pricing
+            # blocks translated while unhooked are cached without the hook and would run unseen: flush them
+            uc.ctl_flush_tb()
             self._hook = uc.hook_add(UC_HOOK_BLOCK, self._on_block)
         elif not price and self._hook is not None:
             uc.hook_del(self._hook)

@@ -5,7 +5,7 @@
 
 #define RMC_FW_NONE 0xFFFFu
 
-#if defined(RMC_FW_LAW_resolved)
+#if defined(RMC_FW_LAW_resolved) || defined(RMC_FW_LAW_resolved_fd)
 #define RMC_FW_OFF_RHO_DDOT offsetof(rmc_fw_input, rho_ddot_d)
 #define RMC_FW_OFF_ETA_D offsetof(rmc_fw_output, eta_d)
 #define RMC_FW_OFF_PSI_HOLD offsetof(rmc_fw_state, psi_hold)
@@ -26,7 +26,7 @@ typedef struct {
     uint8_t real_size, real_is_integer;
     uint16_t input_size, state_size, output_size;
     uint16_t in_eta, in_rho_d, in_rho_dot_d, in_rho_ddot_d;
-    uint16_t st_psi_hold, st_q6_seed, st_branch, st_gain; /* gain: k1 (resolved) or k2 (pinv) */
+    uint16_t st_psi_hold, st_q6_seed, st_branch, st_gain; /* gain: k1 (resolved laws) or k2 (pinv) */
     uint16_t out_xi, out_kappa, out_eta_d;
 } rmc_fw_layout_t;
 

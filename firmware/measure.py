@@ -126,14 +126,36 @@ def measured_configurations(rho, rd, rdd):
 
 
 def reference(law):
+    if law == "resolved_fd":
+        return laws.ResolvedController(feedforward="difference", rate=laws.DEFAULT_RATE)
     return laws.ResolvedController() if law == "resolved" else laws.PinvController()
+
+
+# A difference feedforward needs the two control steps before a sample: each measured sample of such a law is
+# preceded by this many steps at the control rate (not priced), so its history is that of a running loop.
+WARM_UP_STEPS = 3
+
+
+def _warm_up(ctrl, ref, rho, rd, rdd, eta, n):
+    """n steps before the sample, 1/rate apart, on the trajectory's second-order expansion about it; the
+    emulated controller and the reference both take them."""
+    c, h = ctrl.codec, 1.0 / laws.DEFAULT_RATE
+    for j in range(n, 0, -1):
+        dt = -j * h
+        r, v, a = rho + dt * rd + 0.5 * dt * dt * rdd, rd + dt * rdd, rdd
+        ctrl.step_raw(c.encode("eta", eta), c.encode("rho_d", r), c.encode("rho_dot_d", v),
+                      c.encode("rho_ddot_d", a), price=False)
+        ref.step(eta, r, v, a)
 
 
 def run_trajectory(ctrl, rho, rd, rdd, etas, law="resolved"):
     """Step the emulated controller over the samples beside the double-precision Python reference; per step
     (instructions, cycles, stack, status, classes, max |xi - xi_ref|)."""
     rows, ref, c = [], reference(law), ctrl.codec
+    warm = WARM_UP_STEPS if law == "resolved_fd" else 0
     for k in range(len(rho)):
+        if warm:
+            _warm_up(ctrl, ref, rho[k], rd[k], rdd[k], etas[k], warm)
         xi, kappa, eta_d, status = ctrl.step_raw(c.encode("eta", etas[k]), c.encode("rho_d", rho[k]),
                                                  c.encode("rho_dot_d", rd[k]), c.encode("rho_ddot_d", rdd[k]))
         r = ctrl.last_run

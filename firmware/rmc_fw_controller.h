@@ -18,8 +18,8 @@ typedef RMC_FW_API(_output) rmc_fw_output;
 #define rmc_fw_init RMC_FW_API(_init)
 #define rmc_fw_step RMC_FW_API(_step)
 
-#if defined(RMC_FW_LAW_resolved)
-#define RMC_FW_HAS_RHO_DDOT 1 /* only the resolved law takes the trajectory's second derivative */
+#if defined(RMC_FW_LAW_resolved) || defined(RMC_FW_LAW_resolved_fd)
+#define RMC_FW_HAS_RHO_DDOT 1 /* only the resolved laws take the trajectory's second derivative */
 #define RMC_FW_HAS_ETA_D 1
 #endif
 

@@ -4,7 +4,7 @@ from .cli import UsageError, Unreachable, emit, positive
 
 CPUS = ("cortex-m0plus", "cortex-m3", "cortex-m4f")
 VARIANTS = ("fixed", "float", "double")
-LAWS = ("resolved", "pinv")
+LAWS = ("resolved", "resolved_fd", "pinv")
 
 
 def _positive_int(text):
@@ -62,7 +62,8 @@ def cmd_cycles(args):
 def cmd_pil(args):
     from firmware import pil
     try:
-        r = pil.run(args.cpu, args.trajectory, variant=args.variant, ideal=args.ideal, duration=args.duration)
+        r = pil.run(args.cpu, args.trajectory, variant=args.variant, ideal=args.ideal, duration=args.duration,
+                    law=args.law)
     except pil.Unavailable as e:
         raise Unreachable(str(e)) from None
     except ValueError as e:
@@ -96,6 +97,8 @@ def register(sub):
     p.add_argument("--cpu", required=True, choices=CPUS)
     p.add_argument("--trajectory", required=True, help="trajectory name or CSV file")
     p.add_argument("--variant", choices=VARIANTS, default="fixed")
+    p.add_argument("--law", choices=LAWS[:2], default="resolved",
+                   help="resolved (default) or resolved_fd (difference feedforward)")
     p.add_argument("--ideal", action="store_true", help="no model uncertainty or disturbance in the plant")
     p.add_argument("--duration", type=positive, default=None, help="seconds to simulate (default: the whole run)")
     p.add_argument("--json", action="store_true")

@@ -14,7 +14,7 @@ from elftools.elf.elffile import ELFFile
 from unicorn import arm_const as R
 
 from conftest import ROOT
-from firmware import build, calibrate, emulator, report, timing, toolchain as tc
+from firmware import build, calibrate, emulator, measure, report, timing, toolchain as tc
 from firmware.target import EmulatedController
 
 FIXTURE = ROOT / "tests" / "fixtures" / "fw_controller"
@@ -157,6 +157,14 @@ def test_footprint_and_cycles_json_contract():
     assert 0 < cy["instructions_median"] <= cy["cycles_median"] <= cy["cycles_max"]
 
 
+def test_difference_feedforward_law_is_measured_on_a_warmed_up_history():
+    """resolved_fd on target: every measured sample follows unpriced steps at the control rate, so its
+    feedforward comes from a full history; the double build matches the double reference to rounding."""
+    r = measure.measure("cortex-m3", "double", "resolved_fd", samples=3)
+    assert r["status_words"] == [0] and r["instructions_median"] > 1000
+    assert r["max_abs_diff_xi_vs_double"] < 1e-9
+
+
 @pytest.mark.parametrize("args,needle", [
     (("cycles", "--cpu", "cortex-m7", "--variant", "fixed"), "cortex-m7"),
     (("cycles", "--cpu", "cortex-m3", "--variant", "fixed", "--law", "pinv"), "no fixed-point"),
@@ -291,6 +299,22 @@ def test_block_accounting_covers_every_executed_instruction(cpu, fixture_sources
     assert skipped < 0.1 * len(seen)
     if cpu == "cortex-m0plus":
         assert skipped == 0  # ARMv6-M has no IT
+
+
+def test_a_priced_step_after_unpriced_ones_is_priced_in_full(fixture_sources):
+    """Blocks first translated without the pricing hook stay cached without it unless the emulator flushes
+    them: a priced step after unpriced ones (the warm-up of a difference feedforward) must cost the same as one
+    priced from the start."""
+    args = (list(range(9)), [0.5] * 6, [0.25] * 6, [2.0] * 6)
+    fresh = EmulatedController("cortex-m3", "float")
+    fresh.step_raw(*args)
+    fresh.step_raw(*args)  # the second step of each: the same state, so the same work
+    warmed = EmulatedController("cortex-m3", "float")
+    warmed.step_raw(*args, price=False)
+    warmed.step_raw(*args)
+    assert fresh.last_run.instructions > 100
+    assert (warmed.last_run.instructions, warmed.last_run.cycles) == (fresh.last_run.instructions,
+                                                                      fresh.last_run.cycles)
 
 
 def test_control_loop_runs_the_step_every_tick_from_reset(fixture_sources):
