@@ -41,32 +41,33 @@ def cmd_sil(args):
     from host import sil
 
     from .cmd_sim import check_reachable, load_trajectory
-    variant = variant_of(args.variant, args.law)
-    if variant != "fx" and args.law != "resolved":
-        raise UsageError(f"argument --law: rmc sil runs {args.law!r} for the fixed variant only")
+    variant = variant_of(args.variant, args.law)  # fx: the fixed-point laws
+    if variant != "fx" and args.law not in sil.LAWS:
+        raise UsageError(f"argument --law: {args.law!r} is not one of {', '.join(sil.LAWS)}")
     trajectory = load_trajectory(args.trajectory)
     check_reachable(trajectory)
     if variant == "fx":
         from host import fx_sil
         result = fx_sil.run(trajectory, ideal=args.ideal, law=args.law)
     else:
-        result = sil.run(variant, trajectory, ideal=args.ideal)
+        result = sil.run(variant, trajectory, ideal=args.ideal, law=args.law)
     emit(args, result, text="\n".join(f"{k}: {v}" for k, v in result.items()))
 
 
 def register(sub):
     p = sub.add_parser("codegen", help="write a controller's C sources, header, golden vectors and example main.c")
     p.add_argument("--variant", required=True, help="f64|f32|fx (aliases double|float|fixed)")
-    p.add_argument("--law", default="resolved", help="resolved (default), resolved_fd, or pinv (f64, f32 only)")
+    p.add_argument("--law", default="resolved",
+                   help="resolved (default), resolved_fd (difference feedforward, 200 Hz) or pinv (f64, f32 only)")
     p.add_argument("--out", required=True, help="output directory (created; files replaced atomically)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_codegen)
 
     p = sub.add_parser("sil", help="closed loop with the C controller beside the Python reference")
     p.add_argument("--variant", required=True, help="f64|f32|fx (aliases double|float|fixed)")
+    p.add_argument("--law", default="resolved", help="resolved (default) or resolved_fd")
     p.add_argument("--trajectory", required=True, help="a built-in trajectory name or a CSV file")
     p.add_argument("--ideal", action="store_true", help="ideal plant (no actuator limits or noise)")
-    p.add_argument("--law", default="resolved", help="resolved (default); resolved_fd with --variant fixed")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sil)
 
