@@ -204,6 +204,24 @@ def test_no_saturation_on_fresh_task_samples_and_peaks_within_formats(law, least
             assert peak / 2.0 ** r.frac <= r.bound * 1.01 + 2.0 ** -r.frac * 64, (k, ns[k].op)
 
 
+def test_proven_bounds_hold_where_the_feedforward_saturates():
+    """resolved_fd's intervals after a sampled node start from its saturation range: on in-domain samples outside
+    the task margins (random histories: the feedforward saturates) every proven node still stays in its bound."""
+    ns, rs, _, _ = fixed.plan(law=FD)
+    c = fx.FxController(instrument=True, law=FD)
+    c.instrument_reset()
+    inputs = ranges.sample_inputs(1500, np.random.default_rng(99), FD)
+    saturated = 0
+    for i in range(1500):
+        c.load_sample(inputs, i)
+        saturated += bool(c.step(inputs[0][i], inputs[1][i], inputs[2][i], inputs[3][i])[3]
+                          & fx.STATUS["RMC_STATUS_SATURATED"])
+    assert saturated > 100  # the case this is about
+    for k, r in enumerate(rs):
+        if r.proven and ns[k].op not in ranges.BOOL_OPS:
+            assert c.node_peak(k) / 2.0 ** r.frac <= r.bound * 1.01 + 2.0 ** -r.frac * 64, (k, ns[k].op)
+
+
 def test_saturation_is_reported_and_counted_per_node():
     """In the domain but outside the task margins: heading rate 1e4 rad/s just above the hold speed."""
     c = fx.FxController(instrument=True)
