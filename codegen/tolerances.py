@@ -31,9 +31,14 @@ GOLDEN = {
     "fx": Tolerance(atol=1e-3, rtol=1e-6),
 }
 
+# fx of law resolved_fd (golden vectors): the same rule, four kappa LSBs, at its kappa format 2^-11 (one bit coarser:
+# the history widens the feedback sum's range); tests/test_fixed.py checks the format still matches
+GOLDEN_FX_LAW = {"resolved_fd": Tolerance(atol=2e-3, rtol=1e-6)}
+
 # closed-loop (software-in-the-loop) bounds of issue 4
 SIL_MAX_ABS_DIFF_XI = {"f64": 1e-9}
 SIL_POS_RMS_DIFF_MM = {"f32": 0.05}
 
-# closed-loop bounds of the fixed-point variant (issue 5), every trajectory, default disturbance and --ideal
+# closed-loop bounds of the fixed-point variant (issue 5), every trajectory, default disturbance and --ideal; the
+# same for both fixed-point laws (resolved, resolved_fd)
 SIL_FX = {"max_joint_target_err_rad": 1e-4, "pos_rms_diff_mm": 0.1, "orient_rms_diff_rad": 1e-3, "saturations": 0}

@@ -14,7 +14,7 @@ import pytest
 from codegen import domain as D
 from codegen import fixed, golden, graph, ranges
 from codegen.interface import LAWS
-from codegen.tolerances import GOLDEN, SIL_FX
+from codegen.tolerances import GOLDEN, GOLDEN_FX_LAW, SIL_FX
 from host import fx, fx_ctools, fx_sil
 from model import laws, resolve as los
 from model import trajectories as T
@@ -358,18 +358,37 @@ def test_unreachable_and_held_match_the_reference_flags(law):
     assert np.abs(out[0] - r[0]).max() < 1e-3
 
 
-def test_golden_vectors():
-    """The shared golden vectors: in-domain ones within the fx tolerance and with the reference's status bits."""
-    _, X, Y = golden.parse(golden.text("resolved"))
-    spec = LAWS["resolved"]
+def _history_in_margins(xin, eta_d):
+    """resolved_fd golden vector: is the history inside the history margins where the step uses it?"""
+    step = np.r_[[D.HISTORY_STEP_POS] * 2, [D.HISTORY_STEP_ANGLE] * 7]
+    d = np.asarray(eta_d, dtype=float) - np.asarray(xin["eta_d_prev"], dtype=float)
+    d[2:] = np.angle(np.exp(1j * d[2:]))
+    count = int(xin["ff_count"])
+    return count == 0 or (np.all(np.abs(d) <= step) and (count == 1 or np.all(np.abs(xin["d_prev"]) <= step)))
+
+
+@pytest.mark.parametrize("law, least_checked", [("resolved", 150), (FD, 60)])
+def test_golden_vectors(law, least_checked):
+    """The shared golden vectors: in-domain ones within the fx tolerance and with the reference's status bits.
+    resolved_fd: vectors whose history is outside the history margins (steps 0.25 s apart) must instead report
+    SATURATED or match."""
+    _, X, Y = golden.parse(golden.text(law))
+    spec = LAWS[law]
     ins, outs = golden.columns(spec)
     angles = {f.name: list(f.angles) for f in spec.outputs + spec.state}
-    tol, checked, worst = GOLDEN["fx"], 0, 0.0
+    tol, checked, worst, beyond = GOLDEN_FX_LAW.get(law, GOLDEN["fx"]), 0, 0.0, 0
+    assert 4 * 2.0 ** -fixed.formats(law)["kappa"] <= tol.atol  # the rule of codegen/tolerances.py
     for x, y in zip(X, Y):
         xin, want = golden.split(ins, x), golden.split(outs, y)
-        c = fx.FxController(branch=xin["branch"], k1=xin["k1"], psi_hold=xin["psi_hold"], q6_seed=xin["q6_seed"])
+        c = fx.FxController(branch=xin["branch"], k1=xin["k1"], psi_hold=xin["psi_hold"], q6_seed=xin["q6_seed"],
+                            law=law)
+        for name, n in fixed.history(law):
+            if n:
+                getattr(c.state, name)[0:n] = c.q(xin[name], name)
+            else:
+                setattr(c.state, name, c.q(xin[name], name))
         xi, kappa, eta_d, status = c.step(xin["eta"], xin["rho_d"], xin["rho_dot_d"], xin["rho_ddot_d"])
-        fields = D.input_fields()
+        fields = D.input_fields(law)
         outside = any(not (lo <= v <= hi) for f in ("eta", "rho_d", "rho_dot_d", "rho_ddot_d")
                       for v, (lo, hi) in zip(xin[f], fields[f]["intervals"]))
         assert bool(status & fx.STATUS["RMC_STATUS_OUT_OF_DOMAIN"]) == outside
@@ -377,10 +396,18 @@ def test_golden_vectors():
             assert not xi.any() and not kappa.any()
             continue
         assert status & 0x1F == int(want["status"])
+        if fixed.history(law) and not _history_in_margins(xin, want["eta_d"]) \
+                and status & fx.STATUS["RMC_STATUS_SATURATED"]:
+            beyond += 1
+            assert np.all(np.abs(xi) < 2.0 ** (31 - c.fr["xi"]))
+            continue
         if not status & fx.STATUS["RMC_STATUS_UNREACHABLE"]:
             assert not status & fx.STATUS["RMC_STATUS_SATURATED"]
         got = {"xi": xi, "kappa": kappa, "eta_d": eta_d, "psi_hold": c.psi_hold,
                "q6_seed": c.state.q6_seed / 2.0 ** c.fr["q6_seed"]}
+        if fixed.history(law):
+            got["eta_d_prev"], got["d_prev"] = c.history()
+            got["ff_count"] = c.ff_count
         for name, g in got.items():
             g, w = np.atleast_1d(g), np.atleast_1d(np.asarray(want[name], dtype=float))
             d = np.abs(g - w)
@@ -388,7 +415,7 @@ def test_golden_vectors():
             d[a] = np.abs(np.angle(np.exp(1j * (g[a] - w[a]))))
             worst = max(worst, float(np.max(d / (tol.atol + tol.rtol * np.abs(w)))))
         checked += 1
-    assert checked >= 150 and worst <= 1.0, (checked, worst)
+    assert checked >= least_checked and worst <= 1.0, (checked, worst, beyond)
 
 
 # ---------------------------------------------------------------- fuzz (short; make fuzz runs 1,000,000)
