@@ -89,7 +89,8 @@ def law_report(law):
            "error): the whole-step figures are measured only.", "",
            f"#### Range analysis ({law})", "",
            f"{rng['arithmetic_nodes']} arithmetic nodes: {rng['proven']} with interval-arithmetic bounds (proven on "
-           f"the whole declared domain), {rng['sampled']} with sampled bounds over {rng['task_samples']} in-domain "
+           f"the whole declared domain" + (", given the saturation range of sampled nodes upstream" if fixed.history(law)
+                                           else "") + f"), {rng['sampled']} with sampled bounds over {rng['task_samples']} in-domain "
            f"task samples (guarded by saturation + RMC_STATUS_SATURATED). Output formats (fraction bits): "
            f"{rng['output_frac_bits']}. Check on {rng['fresh_task_samples']} fresh task samples (other seeds): "
            f"{rng['fresh_task_saturated']} saturated.", "",
