@@ -20,6 +20,15 @@
 #define RMC_FW_OFF_RHO_DDOT RMC_FW_NONE
 #define RMC_FW_OFF_ETA_D RMC_FW_NONE
 #endif
+#if defined(RMC_FW_LAW_resolved_fd) /* the difference feedforward's history */
+#define RMC_FW_OFF_ETA_D_PREV offsetof(rmc_fw_state, eta_d_prev)
+#define RMC_FW_OFF_D_PREV offsetof(rmc_fw_state, d_prev)
+#define RMC_FW_OFF_FF_COUNT offsetof(rmc_fw_state, ff_count)
+#else
+#define RMC_FW_OFF_ETA_D_PREV RMC_FW_NONE
+#define RMC_FW_OFF_D_PREV RMC_FW_NONE
+#define RMC_FW_OFF_FF_COUNT RMC_FW_NONE
+#endif
 
 typedef struct {
     uint16_t version;
@@ -28,11 +37,12 @@ typedef struct {
     uint16_t in_eta, in_rho_d, in_rho_dot_d, in_rho_ddot_d;
     uint16_t st_psi_hold, st_q6_seed, st_branch, st_gain; /* gain: k1 (resolved laws) or k2 (pinv) */
     uint16_t out_xi, out_kappa, out_eta_d;
+    uint16_t st_eta_d_prev, st_d_prev, st_ff_count; /* version 2: resolved_fd's history */
 } rmc_fw_layout_t;
 
 __attribute__((used, section(".rodata.rmc_fw_layout")))
 const rmc_fw_layout_t rmc_fw_layout = {
-    .version = 1,
+    .version = 2,
     .real_size = sizeof(rmc_fw_real),
     .real_is_integer = (rmc_fw_real)0.5 == 0,
     .input_size = sizeof(rmc_fw_input),
@@ -49,4 +59,7 @@ const rmc_fw_layout_t rmc_fw_layout = {
     .out_xi = offsetof(rmc_fw_output, xi),
     .out_kappa = offsetof(rmc_fw_output, kappa),
     .out_eta_d = RMC_FW_OFF_ETA_D,
+    .st_eta_d_prev = RMC_FW_OFF_ETA_D_PREV,
+    .st_d_prev = RMC_FW_OFF_D_PREV,
+    .st_ff_count = RMC_FW_OFF_FF_COUNT,
 };

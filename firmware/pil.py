@@ -45,13 +45,14 @@ SUFFIX = {"double": "f64", "float": "f32", "fixed": "fx"}
 class HostRaw:
     """The host (cffi) build of the same generated controller, stepping in the target's own numbers."""
 
-    def __init__(self, variant, psi_hold_raw):
+    def __init__(self, variant, psi_hold_raw, law="resolved"):
         self.fixed = variant == "fixed"
         if self.fixed:
-            self.c = _need("host.fx").FxController()
+            self.c = _need("host.fx").FxController(law=law)
             self.c.state.psi_hold = int(psi_hold_raw)
         else:
-            self.c = _need("host.ccontroller").resolved(SUFFIX[variant], strict=False, psi_hold=psi_hold_raw)
+            self.c = _need("host.ccontroller").resolved(SUFFIX[variant], strict=False, psi_hold=psi_hold_raw,
+                                                        law=law)
 
     def step_raw(self, *raw_in):
         if not self.fixed:
@@ -60,7 +61,7 @@ class HostRaw:
         c = self.c
         for name, values in zip(("eta", "rho_d", "rho_dot_d", "rho_ddot_d"), raw_in):
             getattr(c.inp, name)[0:len(values)] = [int(v) for v in values]
-        status = int(c.lib.rmc_resolved_fx_step(c.inp, c.state, c.out))
+        status = int(c._step(c.inp, c.state, c.out))
         return (list(c.out.xi[0:9]), list(c.out.kappa[0:10]), list(c.out.eta_d[0:9]), status)
 
 
@@ -76,19 +77,21 @@ def compare(host, recording):
     return first, worst
 
 
-def run(cpu, trajectory, variant="fixed", ideal=False, duration=None):
+def run(cpu, trajectory, variant="fixed", ideal=False, duration=None, law="resolved"):
     sim = _need("host.sim")
     metrics = _need("host.metrics")
     trajectories = _need("model.trajectories")
     traj = trajectories.get(trajectory)
     psi0 = sim.initial_heading(traj)
-    image = fwbuild.build(cpu, variant, "resolved")
-    ctrl = EmulatedController(cpu, variant, "resolved", codec=codec_for(image), image=image, psi_hold=psi0)
+    if law not in ("resolved", "resolved_fd"):
+        raise ValueError(f"processor in the loop runs the resolved laws (resolved, resolved_fd), not {law!r}")
+    image = fwbuild.build(cpu, variant, law)
+    ctrl = EmulatedController(cpu, variant, law, codec=codec_for(image), image=image, psi_hold=psi0)
     rec = Recording(ctrl)
     result = sim.simulate(rec, traj, duration=duration, ideal=ideal)
     psi_raw = ctrl.codec.encode("psi_hold", [psi0])[0]
-    first_diff, worst = compare(HostRaw(variant, psi_raw), rec)
-    out = {"cpu": cpu, "variant": variant, "trajectory": getattr(traj, "name", trajectory), "ideal": bool(ideal),
+    first_diff, worst = compare(HostRaw(variant, psi_raw, law), rec)
+    out = {"cpu": cpu, "variant": variant, "law": law, "trajectory": getattr(traj, "name", trajectory), "ideal": bool(ideal),
            "steps": len(rec.outputs), "bit_exact": first_diff is None, "first_difference_step": first_diff,
            "max_abs_diff_xi_vs_host": worst,
            "statuses": sorted({o[3] for o in rec.outputs})}

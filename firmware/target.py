@@ -14,10 +14,12 @@ import numpy as np
 from . import build as fwbuild
 from .emulator import Emulator, SCRATCH, EmulationError
 
-LAYOUT_FORMAT = "<HBBHHH" + "H" * 4 + "H" * 4 + "H" * 3
+LAYOUT_FORMAT = "<HBBHHH" + "H" * 4 + "H" * 4 + "H" * 3 + "H" * 3
 LAYOUT_FIELDS = ("version", "real_size", "real_is_integer", "input_size", "state_size", "output_size",
                  "in_eta", "in_rho_d", "in_rho_dot_d", "in_rho_ddot_d",
-                 "st_psi_hold", "st_q6_seed", "st_branch", "st_gain", "out_xi", "out_kappa", "out_eta_d")
+                 "st_psi_hold", "st_q6_seed", "st_branch", "st_gain", "out_xi", "out_kappa", "out_eta_d",
+                 "st_eta_d_prev", "st_d_prev", "st_ff_count")
+LAYOUT_VERSION = 2
 NONE = 0xFFFF
 INPUT_AT, STATE_AT, OUTPUT_AT = SCRATCH, SCRATCH + 0x400, SCRATCH + 0x800
 SIZES = {"eta": 9, "rho_d": 6, "rho_dot_d": 6, "rho_ddot_d": 6, "xi": 9, "kappa": 10, "eta_d": 9}
@@ -42,6 +44,9 @@ class Layout:
     out_xi: int
     out_kappa: int
     out_eta_d: int
+    st_eta_d_prev: int
+    st_d_prev: int
+    st_ff_count: int
 
     @property
     def code(self):
@@ -54,8 +59,8 @@ class Layout:
 def read_layout(em):
     raw = em.read(em.address("rmc_fw_layout"), struct.calcsize(LAYOUT_FORMAT))
     layout = Layout(*struct.unpack(LAYOUT_FORMAT, raw))
-    if layout.version != 1:
-        raise EmulationError(f"image layout table version {layout.version}, expected 1")
+    if layout.version != LAYOUT_VERSION:
+        raise EmulationError(f"image layout table version {layout.version}, expected {LAYOUT_VERSION}")
     return layout
 
 
@@ -89,21 +94,30 @@ class EmulatedController:
             self.em.write(STATE_AT + L.st_branch, struct.pack("<3b", *branch))
         self.last_run = None
 
-    STATE_OFFSETS = {"psi_hold": "st_psi_hold", "q6_seed": "st_q6_seed", "k1": "st_gain", "k2": "st_gain"}
+    STATE_OFFSETS = {"psi_hold": "st_psi_hold", "q6_seed": "st_q6_seed", "k1": "st_gain", "k2": "st_gain",
+                     "eta_d_prev": "st_eta_d_prev", "d_prev": "st_d_prev", "ff_count": "st_ff_count"}
+    STATE_SIZES = {"eta_d_prev": 9, "d_prev": 9}  # the others are scalars
+
+    def _state_at(self, name):
+        off = getattr(self.layout, self.STATE_OFFSETS[name])
+        if off == NONE:
+            raise ValueError(f"the {self.image.ctrl} controller has no state field {name!r}")
+        return STATE_AT + off
 
     def set_state(self, name, value):
-        """Write one state field (SI value; branch as three signs) into the emulated state struct."""
-        L = self.layout
+        """Write one state field (SI value(s); branch as three signs) into the emulated state struct."""
         if name == "branch":
-            self.em.write(STATE_AT + L.st_branch, struct.pack("<3b", *[int(b) for b in value]))
+            self.em.write(STATE_AT + self.layout.st_branch, struct.pack("<3b", *[int(b) for b in value]))
             return
-        self._put(STATE_AT + getattr(L, self.STATE_OFFSETS[name]), [self.codec.encode(name, [value])[0]])
+        values = np.atleast_1d(np.asarray(value, dtype=float))
+        self._put(self._state_at(name), list(self.codec.encode(name, values)))
 
     def get_state(self, name):
-        L = self.layout
         if name == "branch":
-            return list(struct.unpack("<3b", self.em.read(STATE_AT + L.st_branch, 3)))
-        return float(self.codec.decode(name, self._get(STATE_AT + getattr(L, self.STATE_OFFSETS[name]), 1))[0])
+            return list(struct.unpack("<3b", self.em.read(STATE_AT + self.layout.st_branch, 3)))
+        n = self.STATE_SIZES.get(name, 1)
+        got = self.codec.decode(name, self._get(self._state_at(name), n))
+        return float(got[0]) if n == 1 else np.asarray(got, dtype=float)
 
     def _put(self, addr, values):
         code = self.layout.code

@@ -194,7 +194,8 @@ def sample_inputs(n, law="resolved"):
 
 @pytest.mark.parametrize("cpu,variant,law", [("cortex-m0plus", "double", "resolved"), ("cortex-m3", "double", "resolved"),
                                              ("cortex-m0plus", "float", "resolved"), ("cortex-m4f", "float", "resolved"),
-                                             ("cortex-m4f", "float", "pinv"), ("cortex-m0plus", "double", "pinv")])
+                                             ("cortex-m4f", "float", "pinv"), ("cortex-m0plus", "double", "pinv"),
+                                             ("cortex-m0plus", "double", "resolved_fd")])
 def test_generated_step_on_target_passes_the_golden_vectors(cpu, variant, law, monkeypatch):
     """The golden vectors from the Python reference (codegen/golden.py), with the per-variant tolerances of
     codegen/tolerances.py, through the compiled step on the emulated CPU: outputs, status and next state."""
@@ -234,42 +235,46 @@ def test_generated_double_step_on_target_matches_the_python_reference(cpu, monke
         assert np.max(np.abs(got[0] - want[0])) <= 1e-9 and np.max(np.abs(got[2] - want[2])) <= 1e-9
 
 
+@pytest.mark.parametrize("law", ["resolved", "resolved_fd"])
 @pytest.mark.parametrize("cpu", CPUS)
-def test_generated_fixed_step_on_target_is_bit_exact_with_the_host_build(cpu, monkeypatch):
+def test_generated_fixed_step_on_target_is_bit_exact_with_the_host_build(cpu, law, monkeypatch):
     monkeypatch.delenv(build.SOURCES_ENV, raising=False)
     from firmware import measure, pil
-    img = generated_image(cpu, "fixed")
+    img = generated_image(cpu, "fixed", law)
     codec = measure.codec_for(img)
-    ctrl = EmulatedController(cpu, "fixed", codec=codec, image=img)
+    ctrl = EmulatedController(cpu, "fixed", law, codec=codec, image=img)
     rec = pil.Recording(ctrl)
     rho, rd, rdd, etas = sample_inputs(12)
     for k in range(len(rho)):
         rec.step(etas[k], rho[k], rd[k], rdd[k])
-    first, _ = pil.compare(pil.HostRaw("fixed", 0), rec)
+    first, _ = pil.compare(pil.HostRaw("fixed", 0, law), rec)
     assert first is None
 
 
-def test_pil_json_short_run(monkeypatch):
+@pytest.mark.parametrize("law", ["resolved", "resolved_fd"])
+def test_pil_json_short_run(law, monkeypatch):
     monkeypatch.delenv(build.SOURCES_ENV, raising=False)
-    generated_image("cortex-m3", "fixed")
-    p = rmc("pil", "--cpu", "cortex-m3", "--trajectory", "eight", "--duration", "0.5", "--json")
+    generated_image("cortex-m3", "fixed", law)
+    p = rmc("pil", "--cpu", "cortex-m3", "--law", law, "--trajectory", "eight", "--duration", "0.5", "--json")
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout)
-    assert r["steps"] == 100 and r["bit_exact"] is True and "rms_pos_norm_mm" in r
+    assert r["law"] == law and r["steps"] == 100 and r["bit_exact"] is True and "rms_pos_norm_mm" in r
+    assert r["statuses"] == [0]
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("law", ["resolved", "resolved_fd"])
 @pytest.mark.parametrize("trajectory", ["eight", "infinity", "circle", "square", "csv"])
-def test_pil_fixed_m0plus_is_bit_exact(trajectory, tmp_path, monkeypatch):
+def test_pil_fixed_m0plus_is_bit_exact(trajectory, law, tmp_path, monkeypatch):
     monkeypatch.delenv(build.SOURCES_ENV, raising=False)
     from firmware import pil
     from model import trajectories
-    generated_image("cortex-m0plus", "fixed")
+    generated_image("cortex-m0plus", "fixed", law)
     if trajectory == "csv":
         path = tmp_path / "user.csv"
         trajectories.write_csv(path, trajectories.get("circle"), n=60)
         trajectory = str(path)
-    r = pil.run("cortex-m0plus", trajectory)
+    r = pil.run("cortex-m0plus", trajectory, law=law)
     assert r["steps"] > 1000 and r["bit_exact"], r
 
 
