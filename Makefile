@@ -32,9 +32,10 @@ bench: $(STAMP) toolchain
 	$(PY) -m bench.c_step_bench
 	$(PY) -m bench.fx_accuracy
 
-# the long sanitizer fuzz of the fixed-point step (make test runs a short one)
+# the long sanitizer fuzz of both fixed-point steps (make test runs short ones)
 fuzz: $(STAMP) toolchain
-	$(PY) -m host.fx_ctools fuzz 1000000 2026
+	$(PY) -m host.fx_ctools fuzz 1000000 2026 resolved
+	$(PY) -m host.fx_ctools fuzz 1000000 2026 resolved_fd
 
 # The Cortex-M cross toolchain (Debian packages), installed only when missing.
 toolchain:

@@ -200,3 +200,9 @@ def test_bad_rates_are_refused():
         sim.simulate(Constant(np.zeros(10)), tr, control_rate=300)
     with pytest.raises(ValueError, match="1000"):
         sim.simulate(Constant(np.zeros(10)), tr, plant_rate=500, control_rate=100)
+
+
+def test_difference_feedforward_controller_is_refused_at_another_control_rate():
+    tr = T.get("circle")
+    with pytest.raises(ValueError, match="200 Hz, not the control rate 100 Hz"):
+        sim.simulate(sim.make_controller("resolved_fd", trajectory=tr), tr, duration=0.1, control_rate=100.0)
