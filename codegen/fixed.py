@@ -134,6 +134,9 @@ def node_statements(ns, rs, law="resolved"):
             e = _cvt(f"rmc_fx_atan2({_cvt(v(a[0]), c - fa[0])}, {_cvt(v(a[1]), c - fa[1])})", fo - 29)
         elif op in ("acos", "asin"):
             e = _cvt(f"rmc_fx_{op}({_cvt(v(a[0]), 30 - fa[0])}, &sat)", fo - 29)
+        elif op == "wrap":
+            fw = min(max(fa[0], 24), 28)  # rmc_fx_wrap takes 24..28 fraction bits (2 pi fits, few turns)
+            e = f"rmc_fx_wrap({_cvt(v(a[0]), fw - fa[0])}, {fw}, {fo}, &sat)"
         elif op == "ceil":
             if fa[0] > 0:
                 e = _cvt(f"rmc_fx_ceil_int({v(a[0])}, {fa[0]}u)", fo)

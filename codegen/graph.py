@@ -58,6 +58,7 @@ SCALAR_OPS = {
     "asin": math.asin, "acos": math.acos, "atan": math.atan, "fabs": abs, "ceil": math.ceil, "floor": math.floor,
     "not": lambda a: float(not a), "sign": lambda a: float((a > 0) - (a < 0)), "exp": math.exp, "log": math.log,
     "add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b, "div": lambda a, b: a / b,
+    "wrap": lambda a: a - 2 * math.pi * math.ceil((a - math.pi) / (2 * math.pi)),  # codegen.ranges' fused wrap
     "atan2": math.atan2, "fmin": min, "fmax": max, "lt": lambda a, b: float(a < b), "le": lambda a, b: float(a <= b),
     "eq": lambda a, b: float(a == b), "ne": lambda a, b: float(a != b), "and": lambda a, b: float(bool(a and b)),
     "or": lambda a, b: float(bool(a or b)), "if_else_zero": lambda c, a: a if c else 0.0,

@@ -1,8 +1,10 @@
 """Range analysis of the resolved step for fixed point: every node's interval, hence its binary point.
 
 1. `fixed_nodes(f)` rewrites the SSA graph (codegen.graph) for integer arithmetic without changing its values:
-   a division by a constant becomes a product with the reciprocal, and a denominator shared by several
-   divisions is inverted once (one division instead of several; the M0+ has no divider).
+   a division by a constant becomes a product with the reciprocal, a denominator shared by several
+   divisions is inverted once (one division instead of several; the M0+ has no divider), and each angle wrap
+   of the model, a - 2 pi ceil((a - pi) / 2 pi), becomes one "wrap" node (rmc_fx_wrap: whole turns of a
+   rounded 2 pi taken off by comparison; no products).
 2. `intervals(ns)` is interval arithmetic over the declared domain (codegen.domain), tightened by facts that
    hold for every input: function ranges (sin/cos in [-1, 1], atan2 in [-pi, pi], acos in [0, pi]), clamps,
    and le(a, b) + le(b, a) in [1, 2] (CasADi's derivative of fmin/fmax divides by it).
@@ -23,6 +25,7 @@ import math
 import numpy as np
 
 from model import resolve as los
+from model.ops import wrap_np
 
 from . import domain as D
 from .graph import Node
@@ -54,6 +57,10 @@ def fixed_nodes(f, law="resolved"):
         return len(out) - 1
 
     for k, n in enumerate(src):
+        x = _wrapped(src, k)
+        if x is not None:  # one runtime call instead of two products, a ceil and two sums
+            new[k] = emit(Node("wrap", args=(new[x],)))  # the chain's nodes die unless used elsewhere
+            continue
         if n.op == "div":
             a, b = new[n.args[0]], n.args[1]
             if src[b].op == "const":
@@ -69,6 +76,35 @@ def fixed_nodes(f, law="resolved"):
         new[k] = emit(Node(n.op, args=tuple(new[j] for j in n.args), value=n.value, input=n.input,
                            output=n.output))
     return _live(out)
+
+
+def _is_const(ns, j, value):
+    return ns[j].op == "const" and abs(ns[j].value - value) <= 1e-15 * abs(value)
+
+
+def _wrapped(ns, k):
+    """x if node k is the model's wrap of x, x - 2 pi ceil((x - pi) / (2 pi)) (model/ops.py), else None."""
+    n = ns[k]
+    if n.op != "sub":
+        return None
+    x, p = n.args
+    if ns[p].op != "mul":
+        return None
+    c2, c = ns[p].args if _is_const(ns, ns[p].args[0], 2 * math.pi) else ns[p].args[::-1]
+    if not _is_const(ns, c2, 2 * math.pi) or ns[c].op != "ceil":
+        return None
+    m = ns[ns[c].args[0]]  # (x - pi) / (2 pi), or times its reciprocal
+    if m.op == "div" and _is_const(ns, m.args[1], 2 * math.pi):
+        d = m.args[0]
+    elif m.op == "mul" and (_is_const(ns, m.args[0], 0.5 / math.pi) or _is_const(ns, m.args[1], 0.5 / math.pi)):
+        d = m.args[1] if _is_const(ns, m.args[0], 0.5 / math.pi) else m.args[0]
+    else:
+        return None
+    if ns[d].op != "sub":
+        return None
+    if ns[d].args[0] != x or not _is_const(ns, ns[d].args[1], math.pi):
+        return None
+    return x
 
 
 def _narrow(b):
@@ -186,6 +222,8 @@ def node_interval(n, ns, iv, law="resolved"):
         r = (min(a[0], b[0]), min(a[1], b[1]))
     elif op == "fmax":
         r = (max(a[0], b[0]), max(a[1], b[1]))
+    elif op == "wrap":
+        r = (-math.pi, math.pi)  # (-pi, pi], the whole turns taken off
     elif op == "ceil":
         r = (math.ceil(a[0]) if math.isfinite(a[0]) else a[0], math.ceil(a[1]) if math.isfinite(a[1]) else a[1])
     elif op in ("lt", "le"):
@@ -220,7 +258,7 @@ def _sq(a):
 # ---------------------------------------------------------------- sampling
 NP_OPS = {
     "assign": lambda a: a, "neg": np.negative, "sq": np.square, "twice": lambda a: 2 * a, "sqrt": np.sqrt,
-    "sin": np.sin, "cos": np.cos, "asin": np.arcsin, "acos": np.arccos, "fabs": np.abs, "ceil": np.ceil,
+    "sin": np.sin, "cos": np.cos, "asin": np.arcsin, "acos": np.arccos, "fabs": np.abs, "ceil": np.ceil, "wrap": wrap_np,
     "not": lambda a: (a == 0).astype(float), "add": np.add, "sub": np.subtract, "mul": np.multiply,
     "div": np.divide, "atan2": np.arctan2, "fmin": np.fmin, "fmax": np.fmax,
     "lt": lambda a, b: (a < b).astype(float), "le": lambda a, b: (a <= b).astype(float),
@@ -423,6 +461,8 @@ def analyse(ns, n_samples=40000, seed=5, law="resolved"):
             f = min(f, fa[0])
         elif n.op == "if_else_zero":
             f = min(f, fa[1])
+        elif n.op == "wrap":
+            f = min(f, 29)  # pi at 2^-29 fits an int32
         elif n.op == "ceil":
             f = min(f, 29)  # an integer: a rounding of its argument may still give +-1 (or +-2) when the exact is 0
         if clip and not proven:
@@ -460,4 +500,6 @@ def _noise(n, res, eps, own=True):
         return e[1] + lsb / 2
     if n.op in ("sin", "cos"):
         return e[0] + lsb + 4e-9  # Lipschitz 1, runtime accuracy
+    if n.op == "wrap":
+        return e[0] + lsb  # Lipschitz 1 away from the cut, turns of a rounded 2 pi
     return lsb  # div, sqrt, atan2, acos, ceil: results rounded afresh (their operands' noise is not propagated)

@@ -115,6 +115,8 @@ def test_rewritten_graph_keeps_the_reference_values(law):
     f = fixed.step_function(law=law)
     src, ns = graph.nodes(f), ranges.fixed_nodes(f, law)
     assert graph.op_histogram(ns)["div"] < graph.op_histogram(src)["div"]
+    # every angle wrap of the model (a - 2 pi ceil((a - pi) / 2 pi)) became one node
+    assert "ceil" not in graph.op_histogram(ns) and graph.op_histogram(ns)["wrap"] == graph.op_histogram(src)["ceil"]
     rng = np.random.default_rng(3)
     inputs = ranges.consistent_history(ns, ranges.sample_inputs(3000, rng, law), rng, law)
     a, b = ranges.evaluate_np(src, inputs), ranges.evaluate_np(ns, inputs)
@@ -165,12 +167,14 @@ def test_interval_arithmetic_is_sound_on_samples(law):
         assert np.all(v >= lo - 1e-9 * (1 + abs(lo))) and np.all(v <= hi + 1e-9 * (1 + abs(hi))), (k, ns[k].op)
 
 
-@pytest.mark.parametrize("law, least_proven", [("resolved", 300), (FD, 390)])
+@pytest.mark.parametrize("law, least_proven", [("resolved", 0.40), (FD, 0.95)])
 def test_formats_fit_their_bounds_and_many_are_proven(law, least_proven):
+    """least_proven: the share of arithmetic nodes with interval-proven bounds (was 300 and 390 nodes of 756
+    and 410, before the wraps were fused into one node each)."""
     ns, rs, out_frac, kept = fixed.plan(law=law)
     assert kept > 10000
-    proven = sum(r.proven for r, n in zip(rs, ns) if n.op not in ("const", "input", "output"))
-    assert proven > least_proven
+    arith = [r for r, n in zip(rs, ns) if n.op not in ("const", "input", "output")]
+    assert sum(r.proven for r in arith) > least_proven * len(arith)
     for r, n in zip(rs, ns):
         if n.op not in ranges.BOOL_OPS and n.op != "output":
             assert r.bound * 2.0 ** r.frac < 2 ** 31, n

@@ -117,11 +117,77 @@ RMC_FX_INLINE int32_t rmc_fx_round_sat(uint64_t u, unsigned s, uint32_t *sat)
     return rmc_fx_sat_bits(rmc_fx_rshr_bits(u, s), sat);
 }
 
+#if defined(__ARM_ARCH_6M__) && defined(__GNUC__) && !defined(RMC_FX_PORTABLE_ARITH)
+#define RMC_FX_V6M_ASM 1
+/* ARMv6-M: the exact signed 32x32 -> 64 product in 18 Thumb instructions (GCC makes about 30 of the C below):
+ * a b = ah bh 2^32 + (al bh + ah bl) 2^16 + al bl with ah, bh the arithmetic high halves and al, bl the
+ * unsigned low ones; each partial product is exact in 32 bits, the two middle ones are added sign-extended
+ * with carry. The same integer as the portable code (the host tests run that; PIL compares the two). */
+RMC_FX_LEAF uint64_t rmc_fx_mul_bits_v6m(int32_t a, int32_t b)
+{
+    uint32_t lo, hi, t1, t2;
+    __asm__(".syntax unified\n\t"
+            "uxth %[t1], %[a]\n\t"
+            "uxth %[t2], %[b]\n\t"
+            "asrs %[a], %[a], #16\n\t"
+            "asrs %[b], %[b], #16\n\t"
+            "movs %[lo], %[t1]\n\t"
+            "muls %[lo], %[t2]\n\t"      /* al bl */
+            "muls %[t1], %[b]\n\t"       /* al bh */
+            "muls %[t2], %[a]\n\t"       /* ah bl */
+            "movs %[hi], %[a]\n\t"
+            "muls %[hi], %[b]\n\t"       /* ah bh */
+            "asrs %[a], %[t1], #16\n\t"
+            "lsls %[t1], %[t1], #16\n\t"
+            "adds %[lo], %[lo], %[t1]\n\t"
+            "adcs %[hi], %[a]\n\t"
+            "asrs %[a], %[t2], #16\n\t"
+            "lsls %[t2], %[t2], #16\n\t"
+            "adds %[lo], %[lo], %[t2]\n\t"
+            "adcs %[hi], %[a]"
+            : [lo] "=&l"(lo), [hi] "=&l"(hi), [t1] "=&l"(t1), [t2] "=&l"(t2), [a] "+l"(a), [b] "+l"(b)
+            :
+            : "cc");
+    return ((uint64_t)hi << 32) | lo;
+}
+
+/* the unsigned product the same way: logical high halves, the middle partials (< 2^32) added with carry */
+RMC_FX_LEAF uint64_t rmc_fx_umul64_v6m(uint32_t a, uint32_t b)
+{
+    uint32_t lo, hi, t1, t2;
+    __asm__(".syntax unified\n\t"
+            "uxth %[t1], %[a]\n\t"
+            "uxth %[t2], %[b]\n\t"
+            "lsrs %[a], %[a], #16\n\t"
+            "lsrs %[b], %[b], #16\n\t"
+            "movs %[lo], %[t1]\n\t"
+            "muls %[lo], %[t2]\n\t"      /* al bl */
+            "muls %[t1], %[b]\n\t"       /* al bh */
+            "muls %[t2], %[a]\n\t"       /* ah bl */
+            "movs %[hi], %[a]\n\t"
+            "muls %[hi], %[b]\n\t"       /* ah bh */
+            "lsrs %[a], %[t1], #16\n\t"
+            "lsls %[t1], %[t1], #16\n\t"
+            "adds %[lo], %[lo], %[t1]\n\t"
+            "adcs %[hi], %[a]\n\t"
+            "lsrs %[a], %[t2], #16\n\t"
+            "lsls %[t2], %[t2], #16\n\t"
+            "adds %[lo], %[lo], %[t2]\n\t"
+            "adcs %[hi], %[a]"
+            : [lo] "=&l"(lo), [hi] "=&l"(hi), [t1] "=&l"(t1), [t2] "=&l"(t2), [a] "+l"(a), [b] "+l"(b)
+            :
+            : "cc");
+    return ((uint64_t)hi << 32) | lo;
+}
+#endif
+
 /* a * b exactly, unsigned. ARMv6-M has no 32x32->64 multiply and GCC calls the generic 64x64 __aeabi_lmul for
  * it; four 16x16->32 products (unsigned: no overflow) give the same integer. */
 RMC_FX_LEAF uint64_t rmc_fx_umul64(uint32_t a, uint32_t b)
 {
-#if defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
+#if defined(RMC_FX_V6M_ASM)
+    return rmc_fx_umul64_v6m(a, b);
+#elif defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
     uint32_t al = a & 0xFFFFu, ah = a >> 16, bl = b & 0xFFFFu, bh = b >> 16;
     uint32_t ll = al * bl, lh = al * bh, hl = ah * bl;
     uint32_t mid = (ll >> 16) + (lh & 0xFFFFu) + (hl & 0xFFFFu);  /* < 3 * 2^16 */
@@ -133,11 +199,14 @@ RMC_FX_LEAF uint64_t rmc_fx_umul64(uint32_t a, uint32_t b)
 #endif
 }
 
+
 /* bits of a * b, exact: the unsigned product of the two patterns differs from the signed one by 2^32 (b if
  * a < 0, plus a if b < 0), mod 2^64 */
 RMC_FX_LEAF uint64_t rmc_fx_mul_bits(int32_t a, int32_t b)
 {
-#if defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
+#if defined(RMC_FX_V6M_ASM)
+    return rmc_fx_mul_bits_v6m(a, b);
+#elif defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
     uint32_t ua = (uint32_t)a, ub = (uint32_t)b, corr = 0u;
     if (a < 0) corr += ub;
     if (b < 0) corr += ua;
@@ -190,12 +259,25 @@ RMC_FX_INLINE int32_t rmc_fx_mul(int32_t a, int32_t b, unsigned s, uint32_t *sat
     /* |a b| <= 2^62, so a b + 2^(s-1) cannot leave int64 and round(a b / 2^s) = floor((a b + 2^(s-1)) / 2^s) */
     if (s == 0u) return rmc_fx_sat_bits(rmc_fx_mul_bits(a, b), sat);
     if (s >= 63u) return 0;
-#if defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
+#if defined(RMC_FX_PORTABLE_ARITH) || (defined(__ARM_ARCH_6M__) && !defined(RMC_FX_V6M_ASM))
+    if (s >= 17u && s <= 32u) {
+        /* a b = hh 2^32 + (lh + hl) 2^16 + ll from 16-bit halves (ah, bh signed: every partial fits 32 bits).
+         * The bias 2^(s-1) is 2^(s-17) 2^16 and ll's low half cannot carry past a floor by 2^s, so
+         * floor((a b + 2^(s-1)) / 2^s) = hh 2^(32-s) + floor(mid / 2^(s-16)): the same integer, with only the
+         * 33-bit middle sum in 64 bits */
+        uint32_t al = (uint32_t)a & 0xFFFFu, bl = (uint32_t)b & 0xFFFFu;
+        int32_t ah = (int32_t)(((uint32_t)a >> 16) ^ 0x8000u) - 0x8000, bh = (int32_t)(((uint32_t)b >> 16) ^ 0x8000u) - 0x8000;
+        int64_t mid = (int64_t)((int32_t)al * bh) + (int64_t)(ah * (int32_t)bl) + (int64_t)((al * bl) >> 16)
+                      + ((int64_t)1 << (s - 17u));
+        return rmc_fx_sat_bits(((uint64_t)(int64_t)(ah * bh) << (32u - s)) + rmc_fx_asr_bits((uint64_t)mid, s - 16u),
+                               sat);
+    }
     return rmc_fx_sat_bits(rmc_fx_asr_bits(rmc_fx_mul_bits(a, b) + ((uint64_t)1 << (s - 1u)), s), sat);
 #else
     {   /* v = a b + 2^(s-1) + 2^63 is in [0, 2^64) exactly (the offset makes the unsigned order the signed one),
          * and floor(v / 2^s) - 2^(63-s) is the same floor: a logical shift, no sign mask (-1,300 cycles on the
-         * M3; +500 on the M0+, where the form above is kept) */
+         * M3; on the M0+ with the assembly product 200 cycles per step fewer than the sign mask, with the C
+         * product 500 more, so portable ARMv6-M code keeps the form above) */
         uint64_t v = rmc_fx_mul_bits(a, b) + (((uint64_t)1 << 63) | ((uint64_t)1 << (s - 1u)));
         return rmc_fx_sat_bits((v >> s) - ((uint64_t)1 << (63u - s)), sat);
     }
@@ -271,6 +353,22 @@ RMC_FX_INLINE uint32_t rmc_fx_bam(int32_t a, int f)
     int n = f + 1;
     if (n >= 0) return (uint32_t)(p >> (unsigned)n);
     return (uint32_t)(p << (unsigned)(-n));
+}
+
+/* round(pi 2^f) for 0 <= f <= 29, and round(2 pi 2^f) for f <= 28, from pi in Q61 */
+#define RMC_FX_PI_Q61 UINT64_C(7244019458077122842)
+RMC_FX_INLINE int32_t rmc_fx_pi(int f) { return (int32_t)((RMC_FX_PI_Q61 + (UINT64_C(1) << (60 - f))) >> (61 - f)); }
+RMC_FX_INLINE int32_t rmc_fx_two_pi(int f) { return (int32_t)((RMC_FX_PI_Q61 + (UINT64_C(1) << (59 - f))) >> (60 - f)); }
+
+/* an angle at fa fraction bits (fa in 24..28, so |a| < 2^31 is at most 21 turns) wrapped to (-pi, pi] by
+ * whole turns of the rounded 2 pi, then put at fo bits: the model's a - 2 pi ceil((a - pi) / 2 pi) without its
+ * two products. No overflow: a turn is taken off only beyond pi, added only at or below -pi. */
+RMC_FX_INLINE int32_t rmc_fx_wrap(int32_t a, int fa, int fo, uint32_t *sat)
+{
+    const int32_t pi = rmc_fx_pi(fa), turn = rmc_fx_two_pi(fa);
+    while (a > pi) a -= turn;
+    while (a <= -pi) a += turn;
+    return rmc_fx_cvt(a, fo - fa, sat);
 }
 
 RMC_FX_INLINE int32_t rmc_fx_min(int32_t a, int32_t b) { return a < b ? a : b; }

@@ -151,6 +151,23 @@ int main(int argc, char **argv)
     }
     report("rmc_fx_sincos", e, "absolute", n + 64, 4e-9);
 
+    /* wrap: any int32 at fa = 24..28 bits to (-pi, pi] at fo = 24..29 bits; error in LSB of the coarser format:
+     * at most 21 turns of a 2 pi rounded to 0.5 LSB, and the output rounding */
+    e = 0;
+    for (k = 0; k < n; ++k) {
+        int32_t a = any_i32(k);
+        int fa = 24 + (int)(k % 5), fo = 24 + (int)((k / 5) % 6), fc = fa < fo ? fa : fo;
+        uint32_t sat = 0u;
+        double v = ldexp((double)a, -fa), turns = fabs(v) / (2 * M_PI);
+        double got = ldexp((double)rmc_fx_wrap(a, fa, fo, &sat), -fo);
+        double d = fabs(wrapd(got - wrapd(v)));
+        d = ldexp(d, fc) - 0.5 * ceil(turns);  /* LSB beyond the turns' rounding */
+        if (sat) d = 1e9;
+        if (got <= -M_PI - ldexp(1, -fc) || got > M_PI + ldexp(1, -fc)) d = 1e9;
+        if (d > e) e = d;
+    }
+    report("rmc_fx_wrap", e, "LSB beyond 0.5 per turn", n, 1.0);
+
     /* bam conversion: radians at f fraction bits, f = 0..31, any int32 */
     e = 0;
     for (k = 0; k < n; ++k) {
