@@ -235,11 +235,19 @@ RMC_FX_INLINE int64_t rmc_fx_align(int32_t a, int d)
     return rmc_fx_i64(rmc_fx_align_bits(a, d));
 }
 
-/* change of format by d bits, saturating */
+/* change of format by d bits, saturating; in 32 bits: a 2^d is in range exactly when |a| <= INT32_MAX >> d,
+ * and a right shift by k rounds as floor(a / 2^k) plus bit k-1 of a (never out of range) */
 RMC_FX_INLINE int32_t rmc_fx_cvt(int32_t a, int d, uint32_t *sat)
 {
-    if (d >= 0) return rmc_fx_sat_bits((uint64_t)(int64_t)a << (unsigned)d, sat);
-    return rmc_fx_round_sat((uint64_t)(int64_t)a, (unsigned)(-d), sat);
+    if (d >= 0) {
+        const int32_t lim = (int32_t)(RMC_FX_MAX >> (d > 31 ? 31 : d));
+        uint32_t u;
+        if (a > lim || a < -lim) return rmc_fx_saturate((uint32_t)a >> 31, sat);
+        u = (uint32_t)a << (unsigned)d;
+        return (u >> 31) ? -(int32_t)~u - 1 : (int32_t)u;
+    }
+    if (d <= -32) return 0;  /* |a| / 2^32 < 1/2, and -1/2 rounds up */
+    return rmc_fx_asr32(a, (unsigned)(-d)) + (int32_t)(((uint32_t)a >> (unsigned)(-d - 1)) & 1u);
 }
 
 /* (a*2^da + b*2^db) / 2^s, rounded once: da, db <= 31 (the exact sum fits: |sum| < 2^63) */
