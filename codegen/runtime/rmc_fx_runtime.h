@@ -119,64 +119,37 @@ RMC_FX_INLINE int32_t rmc_fx_round_sat(uint64_t u, unsigned s, uint32_t *sat)
 
 #if defined(__ARM_ARCH_6M__) && defined(__GNUC__) && !defined(RMC_FX_PORTABLE_ARITH)
 #define RMC_FX_V6M_ASM 1
-/* ARMv6-M: the exact signed 32x32 -> 64 product in 18 Thumb instructions (GCC makes about 30 of the C below):
- * a b = ah bh 2^32 + (al bh + ah bl) 2^16 + al bl with ah, bh the arithmetic high halves and al, bl the
- * unsigned low ones; each partial product is exact in 32 bits, the two middle ones are added sign-extended
- * with carry. The same integer as the portable code (the host tests run that; PIL compares the two). */
+/* ARMv6-M: the exact 32x32 -> 64 product in 18 Thumb instructions (GCC makes about 30 of the portable C):
+ * a b = ah bh 2^32 + (al bh + ah bl) 2^16 + al bl with al, bl the unsigned low halves and ah, bh the high ones
+ * (HIGH: asrs, arithmetic, for the signed product; lsrs for the unsigned one); each partial product is exact in
+ * 32 bits and the two middle ones are added, extended the same way, with carry. The same integers as the
+ * portable code (the host tests run that; the on-target bit-exact tests and PIL compare the two). */
+#define RMC_FX_V6M_PRODUCT(HIGH)                                                                              \
+    __asm__(".syntax unified\n\t"                                                                           \
+            "uxth %[t1], %[a]\n\t" "uxth %[t2], %[b]\n\t"                                                   \
+            HIGH " %[a], %[a], #16\n\t" HIGH " %[b], %[b], #16\n\t"                                         \
+            "movs %[lo], %[t1]\n\t" "muls %[lo], %[t2]\n\t"    /* al bl */                                  \
+            "muls %[t1], %[b]\n\t" "muls %[t2], %[a]\n\t"      /* al bh, ah bl */                           \
+            "movs %[hi], %[a]\n\t" "muls %[hi], %[b]\n\t"      /* ah bh */                                  \
+            HIGH " %[a], %[t1], #16\n\t" "lsls %[t1], %[t1], #16\n\t"                                      \
+            "adds %[lo], %[lo], %[t1]\n\t" "adcs %[hi], %[a]\n\t"                                          \
+            HIGH " %[a], %[t2], #16\n\t" "lsls %[t2], %[t2], #16\n\t"                                      \
+            "adds %[lo], %[lo], %[t2]\n\t" "adcs %[hi], %[a]"                                                \
+            : [lo] "=&l"(lo), [hi] "=&l"(hi), [t1] "=&l"(t1), [t2] "=&l"(t2), [a] "+l"(a), [b] "+l"(b)        \
+            :                                                                                                 \
+            : "cc")
+
 RMC_FX_LEAF uint64_t rmc_fx_mul_bits_v6m(int32_t a, int32_t b)
 {
     uint32_t lo, hi, t1, t2;
-    __asm__(".syntax unified\n\t"
-            "uxth %[t1], %[a]\n\t"
-            "uxth %[t2], %[b]\n\t"
-            "asrs %[a], %[a], #16\n\t"
-            "asrs %[b], %[b], #16\n\t"
-            "movs %[lo], %[t1]\n\t"
-            "muls %[lo], %[t2]\n\t"      /* al bl */
-            "muls %[t1], %[b]\n\t"       /* al bh */
-            "muls %[t2], %[a]\n\t"       /* ah bl */
-            "movs %[hi], %[a]\n\t"
-            "muls %[hi], %[b]\n\t"       /* ah bh */
-            "asrs %[a], %[t1], #16\n\t"
-            "lsls %[t1], %[t1], #16\n\t"
-            "adds %[lo], %[lo], %[t1]\n\t"
-            "adcs %[hi], %[a]\n\t"
-            "asrs %[a], %[t2], #16\n\t"
-            "lsls %[t2], %[t2], #16\n\t"
-            "adds %[lo], %[lo], %[t2]\n\t"
-            "adcs %[hi], %[a]"
-            : [lo] "=&l"(lo), [hi] "=&l"(hi), [t1] "=&l"(t1), [t2] "=&l"(t2), [a] "+l"(a), [b] "+l"(b)
-            :
-            : "cc");
+    RMC_FX_V6M_PRODUCT("asrs");
     return ((uint64_t)hi << 32) | lo;
 }
 
-/* the unsigned product the same way: logical high halves, the middle partials (< 2^32) added with carry */
 RMC_FX_LEAF uint64_t rmc_fx_umul64_v6m(uint32_t a, uint32_t b)
 {
     uint32_t lo, hi, t1, t2;
-    __asm__(".syntax unified\n\t"
-            "uxth %[t1], %[a]\n\t"
-            "uxth %[t2], %[b]\n\t"
-            "lsrs %[a], %[a], #16\n\t"
-            "lsrs %[b], %[b], #16\n\t"
-            "movs %[lo], %[t1]\n\t"
-            "muls %[lo], %[t2]\n\t"      /* al bl */
-            "muls %[t1], %[b]\n\t"       /* al bh */
-            "muls %[t2], %[a]\n\t"       /* ah bl */
-            "movs %[hi], %[a]\n\t"
-            "muls %[hi], %[b]\n\t"       /* ah bh */
-            "lsrs %[a], %[t1], #16\n\t"
-            "lsls %[t1], %[t1], #16\n\t"
-            "adds %[lo], %[lo], %[t1]\n\t"
-            "adcs %[hi], %[a]\n\t"
-            "lsrs %[a], %[t2], #16\n\t"
-            "lsls %[t2], %[t2], #16\n\t"
-            "adds %[lo], %[lo], %[t2]\n\t"
-            "adcs %[hi], %[a]"
-            : [lo] "=&l"(lo), [hi] "=&l"(hi), [t1] "=&l"(t1), [t2] "=&l"(t2), [a] "+l"(a), [b] "+l"(b)
-            :
-            : "cc");
+    RMC_FX_V6M_PRODUCT("lsrs");
     return ((uint64_t)hi << 32) | lo;
 }
 #endif
