@@ -6,7 +6,7 @@ import tempfile
 
 from bench.results import git_revision, machine, write_section
 from firmware import pil
-from model import trajectories
+from model import laws, trajectories
 
 
 def main(cpu="cortex-m0plus"):
@@ -14,7 +14,7 @@ def main(cpu="cortex-m0plus"):
     with tempfile.TemporaryDirectory() as tmp:
         csv = pathlib.Path(tmp) / "circle_sampled.csv"
         trajectories.write_csv(csv, trajectories.get("circle"), n=60)
-        for law in ("resolved", "resolved_fd"):
+        for law in laws.RESOLVED_LAWS:
             for name in ("eight", "infinity", "circle", "square", str(csv)):
                 r = pil.run(cpu, name, law=law)
                 r["trajectory"] = "circle_sampled.csv (60 rows)" if name == str(csv) else name

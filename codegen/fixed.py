@@ -18,7 +18,7 @@ from . import domain as D
 from . import interface, ranges
 
 RUNTIME_DIR = os.path.join(os.path.dirname(__file__), "runtime")
-LAWS = ("resolved", "resolved_fd")  # the laws with a fixed-point variant
+LAWS = tuple(laws.RESOLVED_LAWS)  # the laws with a fixed-point variant: both resolved-motion ones
 PREFIX = "rmc_resolved_fx"  # of the default law "resolved"; prefix(law) in general
 UPPER = PREFIX.upper()
 IN_FIELDS = ("eta", "rho_d", "rho_dot_d", "rho_ddot_d")
@@ -46,9 +46,7 @@ def history(law):
 
 
 def step_function(robot=P.DEFAULT, law="resolved"):
-    if check_law(law) == "resolved_fd":
-        return laws.resolved_step_function(robot, feedforward="difference", rate=laws.DEFAULT_RATE)
-    return laws.resolved_step_function(robot)
+    return laws.resolved_step_function(robot, feedforward=laws.RESOLVED_LAWS[check_law(law)], rate=laws.DEFAULT_RATE)
 
 
 @lru_cache(maxsize=None)

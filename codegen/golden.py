@@ -132,7 +132,7 @@ def rows(law_name):
     for ctrl, inputs in cases:
         inputs = inputs[:len(law.inputs)]
         before = _state(law, ctrl)
-        if law_name in ("resolved", "resolved_fd"):
+        if law_name in laws.RESOLVED_LAWS:
             xi, kappa, eta_d, status = ctrl.step(*inputs)
             if status & STATUS["UNREACHABLE"]:
                 eta_d = np.array(inputs[0], dtype=float)

@@ -126,9 +126,8 @@ def measured_configurations(rho, rd, rdd):
 
 
 def reference(law):
-    if law == "resolved_fd":
-        return laws.ResolvedController(feedforward="difference", rate=laws.DEFAULT_RATE)
-    return laws.ResolvedController() if law == "resolved" else laws.PinvController()
+    from host import sim
+    return sim.make_controller(law)
 
 
 # A difference feedforward needs the two control steps before a sample: each measured sample of such a law is
@@ -152,7 +151,7 @@ def run_trajectory(ctrl, rho, rd, rdd, etas, law="resolved"):
     """Step the emulated controller over the samples beside the double-precision Python reference; per step
     (instructions, cycles, stack, status, classes, max |xi - xi_ref|)."""
     rows, ref, c = [], reference(law), ctrl.codec
-    warm = WARM_UP_STEPS if law == "resolved_fd" else 0
+    warm = WARM_UP_STEPS if laws.RESOLVED_LAWS.get(law) == "difference" else 0
     for k in range(len(rho)):
         if warm:
             _warm_up(ctrl, ref, rho[k], rd[k], rdd[k], etas[k], warm)

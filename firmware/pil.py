@@ -83,8 +83,10 @@ def run(cpu, trajectory, variant="fixed", ideal=False, duration=None, law="resol
     trajectories = _need("model.trajectories")
     traj = trajectories.get(trajectory)
     psi0 = sim.initial_heading(traj)
-    if law not in ("resolved", "resolved_fd"):
-        raise ValueError(f"processor in the loop runs the resolved laws (resolved, resolved_fd), not {law!r}")
+    laws = _need("model.laws")
+    if law not in laws.RESOLVED_LAWS:
+        raise ValueError(f"processor in the loop runs the resolved laws ({', '.join(laws.RESOLVED_LAWS)}), "
+                         f"not {law!r}")
     image = fwbuild.build(cpu, variant, law)
     ctrl = EmulatedController(cpu, variant, law, codec=codec_for(image), image=image, psi_hold=psi0)
     rec = Recording(ctrl)

@@ -8,7 +8,7 @@ from .emulator import EmulationError
 
 COMBOS = (("fixed", "resolved"), ("float", "resolved"), ("double", "resolved"), ("fixed", "resolved_fd"),
           ("float", "resolved_fd"), ("float", "pinv"), ("double", "pinv"))
-RESOLVED_LAWS = ("resolved", "resolved_fd")  # the exact (jtimes) and the difference feedforward
+RESOLVED_LAWS = tuple(measure.laws.RESOLVED_LAWS)  # the exact (jtimes) and the difference feedforward
 CALIBRATION_CHECKED = ("__aeabi_fadd", "__aeabi_fmul", "__aeabi_fdiv")
 CALIBRATION_TOLERANCE = 0.20  # published figures are approximate averages from an older GCC: ratio within 1 +- 0.2
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from codegen import cgen
 from codegen.interface import LAWS, STATUS, canonical_variant
+from model import laws
 
 from . import cbuild
 
@@ -101,8 +102,8 @@ def resolved(variant="f64", strict=True, branch=None, k1=None, psi_hold=0.0, q6_
     """C resolved-motion controller with the protocol of model.laws.ResolvedController:
     step(eta, rho_d, rho_dot_d, rho_ddot_d) -> (xi, kappa, eta_d, status).
     law "resolved_fd": the difference feedforward (its history starts empty, as after init)."""
-    if law not in ("resolved", "resolved_fd"):
-        raise ValueError(f"unknown resolved-motion law {law!r} (expected 'resolved' or 'resolved_fd')")
+    if law not in laws.RESOLVED_LAWS:
+        raise ValueError(f"unknown resolved-motion law {law!r} (expected one of {', '.join(laws.RESOLVED_LAWS)})")
     state = {"psi_hold": psi_hold, "q6_seed": q6_seed}
     if branch is not None:
         state["branch"] = np.asarray(branch, dtype=np.int8)

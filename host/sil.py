@@ -16,7 +16,7 @@ from model import laws
 from . import ccontroller, sim
 
 
-LAWS = ("resolved", "resolved_fd")
+LAWS = tuple(laws.RESOLVED_LAWS)
 # the difference feedforward's C has the rate built in: it must be the rate the loop runs at
 assert laws.DEFAULT_RATE == sim.DEFAULT_CONTROL_RATE
 

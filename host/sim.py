@@ -67,11 +67,10 @@ def initial_state(trajectory, initial_error=INITIAL_ERROR, branch=los.DEFAULT_BR
 
 def make_controller(law, gain=None, trajectory=None, robot=P.DEFAULT):
     """The Python reference controller of a law ('resolved', 'resolved_fd', 'pinv', 'dls') with gain k1 or k2."""
-    if law in ("resolved", "resolved_fd"):
+    if law in laws.RESOLVED_LAWS:
         psi0 = initial_heading(trajectory) if trajectory is not None else 0.0
-        ff = "difference" if law == "resolved_fd" else "exact"
         return laws.ResolvedController(k1=laws.DEFAULT_K1 if gain is None else gain, psi_hold=psi0, robot=robot,
-                                       feedforward=ff, rate=DEFAULT_CONTROL_RATE)
+                                       feedforward=laws.RESOLVED_LAWS[law], rate=DEFAULT_CONTROL_RATE)
     if law in ("pinv", "dls"):
         return laws.PinvController(k2=laws.DEFAULT_K2 if gain is None else gain, damped=law == "dls", robot=robot)
     raise ValueError(f"unknown law {law!r} (expected one of {', '.join(LAWS)})")

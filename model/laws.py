@@ -39,6 +39,8 @@ FLAG_NONFINITE_RESULT = 0x80  # e.g. the feedforward at the exact wrist singular
 
 FEEDFORWARDS = ("exact", "difference")
 DEFAULT_RATE = 200.0  # Hz: the control rate the difference feedforward is generated for (host.sim's default)
+# the resolved-motion laws by name (CLI, generated C prefixes) and the feedforward formulation of each
+RESOLVED_LAWS = {"resolved": "exact", "resolved_fd": "difference"}
 
 
 def wrap_angles(ops, e):
