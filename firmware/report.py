@@ -54,7 +54,7 @@ def run(samples=50, trajectory=measure.DEFAULT_TRAJECTORY):
           "|xi - xi_double_python| over the samples (m/s, rad/s). resolved_fd (difference feedforward): each "
           f"sample follows {measure.WARM_UP_STEPS} unpriced steps at {measure.laws.DEFAULT_RATE:g} Hz. Parts: "
           + ", ".join(f"{c.name} = {c.part} at {c.clock_hz / 1e6:g} MHz" for c in tc.CPUS.values()) + ".", "",
-          "| CPU | law | variant | opt | flash B | RAM B | stack B | instructions | cycles median | cycles max | rate kHz | accuracy |",
+          "| CPU | law | variant | opt | flash B | RAM B | stack B | instructions median | cycles median | cycles max | rate kHz | accuracy |",
           "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         if "unavailable" in r:
