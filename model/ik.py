@@ -72,8 +72,14 @@ def solve(ops, p, R, s_shoulder, s_wrist, s_elbow, q6_seed, robot):
     arg3 = (x14 * x14 + y14 * y14 - a2 * a2 - a3 * a3) / (2 * a2 * a3)
     q3 = s_elbow * ops.acos(arg3)
     s3, c3 = ops.sin(q3), ops.cos(q3)
-    q2 = wrap(ops, ops.atan2(y14, x14) - ops.atan2(a3 * s3, a2 + a3 * c3))
-    q4 = wrap(ops, ops.atan2(r14y, r14x) - q2 - q3)
+    # Angle differences as the angle of one complex product (no wrap, one atan2 fewer): with z1 = x14 + i y14
+    # and z2 = (a2 + a3 c3) + i a3 s3, q2 = arg z1 - arg z2 = arg(z1 conj z2); with w = e^(i q3) conj z2 =
+    # (a2 c3 + a3) + i a2 s3 (c3^2 + s3^2 = 1), q4 = arg r14 - q2 - q3 = arg(r14 conj(z1 w)).
+    zx, zy = a2 + a3 * c3, a3 * s3
+    q2 = ops.atan2(y14 * zx - x14 * zy, x14 * zx + y14 * zy)
+    wx, wy = a2 * c3 + a3, a2 * s3
+    ux, uy = x14 * wx - y14 * wy, x14 * wy + y14 * wx  # z1 w
+    q4 = ops.atan2(r14y * ux - r14x * uy, r14x * ux + r14y * uy)
 
     valid = (r05 * (1 + ARG_TOL) >= d4) * (ops.fabs(arg5) <= 1 + ARG_TOL) * (ops.fabs(arg3) <= 1 + ARG_TOL)
     return [q1, q2, q3, q4, q5, q6], valid, wrist_singular

@@ -23,12 +23,9 @@ FLAG_WRIST_SINGULAR = 4
 
 
 def arm_target(ops, rho, psi, robot):
-    """Eqs. 9-10: the flange target in frame A for heading psi. Rz(-psi) R rotates the world rows by -psi."""
-    R = rpy_rows(ops, rho[3], rho[4], rho[5])
-    c, s = ops.cos(psi), ops.sin(psi)
-    RA = [[c * R[0][j] + s * R[1][j] for j in range(3)],
-          [-s * R[0][j] + c * R[1][j] for j in range(3)],
-          [R[2][j] for j in range(3)]]
+    """Eqs. 9-10: the flange target in frame A for heading psi. Rz(-psi) R(alpha, beta, gamma) =
+    R(alpha, beta, gamma - psi) (R = Rz(gamma) Ry(beta) Rx(alpha)): the rows of one rotation, no product."""
+    RA = rpy_rows(ops, rho[3], rho[4], rho[5] - psi)
     return [robot.r_min - robot.mount_x, 0.0, rho[2] - robot.mount_z], RA
 
 

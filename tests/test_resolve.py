@@ -1,7 +1,7 @@
 """Line-of-sight resolution (eqs. 8-10): eta_d reproduces rho_d, eta_dot_d is its time derivative."""
 import numpy as np
 
-from conftest import JR2, plain_rpy, plain_world_fk, wrap
+from conftest import JR2, plain_dh, plain_rpy, plain_world_fk, wrap
 from rmc.model import resolve as los
 
 
@@ -78,3 +78,36 @@ def test_reference_step_never_returns_nan_at_the_wrist_singularity():
         assert np.all(np.isfinite(xi)) and np.all(np.isfinite(kappa))
         if flags & laws.FLAG_NONFINITE_RESULT:
             assert not xi.any() and not kappa.any()
+
+
+def test_rewritten_formulas_equal_the_textbook_ones(rng):
+    """The resolution's algebraic rewrites (model/resolve.py arm_target, model/ik.py q2 and q4) give the eta_d of
+    the textbook formulas: Rz(-psi) R(alpha, beta, gamma) as a product, q2 and q4 as atan2 differences wrapped."""
+    from rmc.model import ik
+    from rmc.model.ops import NumpyOps, rpy_rows, wrap_np
+    worst = 0.0
+    for _ in range(2000):
+        rho = np.r_[rng.uniform(-3, 3, 2), rng.uniform(0.3, 0.8), np.pi + rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6, 2)]
+        rd = np.r_[rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.1, 0.1, 4)]
+        branch = tuple(rng.choice([-1, 1], 3))
+        eta_d, _, flags = los.resolve(JR2, rho, rd, branch=branch)
+        if flags & los.FLAG_UNREACHABLE:
+            continue
+        psi = eta_d[2]
+        R = np.array(rpy_rows(NumpyOps, *rho[3:]))
+        Rz = np.array([[np.cos(-psi), -np.sin(-psi), 0], [np.sin(-psi), np.cos(-psi), 0], [0, 0, 1]])
+        RA = Rz @ R
+        p = np.array([JR2.r_min - JR2.mount_x, 0.0, rho[2] - JR2.mount_z])
+        assert np.allclose(np.array(los.arm_target(NumpyOps, rho, psi, JR2)[1]), RA, atol=1e-15)
+        q = np.array(ik.solve(NumpyOps, p, RA, *branch, 0.0, JR2)[0], dtype=float)
+        # textbook q2, q4 from the same q1, q3, q5, q6 (the 2R problem's atan2 differences)
+        a2, a3 = JR2.a[1], JR2.a[2]
+        T06 = np.eye(4)
+        T06[:3, :3], T06[:3, 3] = RA, p
+        T46 = plain_dh(q[4], JR2.d[4], 0, -np.pi / 2) @ plain_dh(q[5], JR2.d6, 0, 0)
+        T14 = np.linalg.inv(plain_dh(q[0], JR2.d[0], 0, np.pi / 2)) @ T06 @ np.linalg.inv(T46)
+        x14, y14 = T14[0, 3], T14[1, 3]
+        q2 = wrap_np(np.arctan2(y14, x14) - np.arctan2(a3 * np.sin(q[2]), a2 + a3 * np.cos(q[2])))
+        q4 = wrap_np(np.arctan2(T14[1, 0], T14[0, 0]) - q2 - q[2])
+        worst = max(worst, abs(wrap_np(q2 - q[1])), abs(wrap_np(q4 - q[3])))
+    assert worst <= 1e-12, worst
