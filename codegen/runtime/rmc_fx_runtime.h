@@ -270,6 +270,74 @@ RMC_FX_INLINE int32_t rmc_fx_mul(int32_t a, int32_t b, unsigned s, uint32_t *sat
 #endif
 }
 
+/* the int32_t whose two's-complement bits are u */
+RMC_FX_LEAF int32_t rmc_fx_i32(uint32_t u)
+{
+    return (u >> 31) ? -(int32_t)~u - 1 : (int32_t)u;
+}
+
+/* a 2^d for 0 <= d <= 30 where the generator has proven |a 2^d| <= INT32_MAX (no check) */
+RMC_FX_LEAF int32_t rmc_fx_shl(int32_t a, unsigned d)
+{
+    return rmc_fx_i32((uint32_t)a << d);
+}
+
+/* a + b, a - b where the generator has proven the result within +-INT32_MAX: wrapping uint32 arithmetic gives the
+ * exact sum then (no check) */
+RMC_FX_LEAF int32_t rmc_fx_add32(int32_t a, int32_t b)
+{
+    return rmc_fx_i32((uint32_t)a + (uint32_t)b);
+}
+
+RMC_FX_LEAF int32_t rmc_fx_sub32(int32_t a, int32_t b)
+{
+    return rmc_fx_i32((uint32_t)a - (uint32_t)b);
+}
+
+/* a + b, a - b saturated to +-INT32_MAX, counting: the wrapped sum overflowed exactly when it has the other sign than
+ * both operands (the difference: than a and -b) */
+RMC_FX_INLINE int32_t rmc_fx_add32s(int32_t a, int32_t b, uint32_t *sat)
+{
+    uint32_t r = (uint32_t)a + (uint32_t)b;
+    if ((((uint32_t)a ^ r) & ((uint32_t)b ^ r)) >> 31 || r == 0x80000000u) return rmc_fx_saturate((uint32_t)a >> 31, sat);
+    return rmc_fx_i32(r);
+}
+
+RMC_FX_INLINE int32_t rmc_fx_sub32s(int32_t a, int32_t b, uint32_t *sat)
+{
+    uint32_t r = (uint32_t)a - (uint32_t)b;
+    if ((((uint32_t)a ^ (uint32_t)b) & ((uint32_t)a ^ r)) >> 31 || r == 0x80000000u) {
+        return rmc_fx_saturate((uint32_t)a >> 31, sat);
+    }
+    return rmc_fx_i32(r);
+}
+
+/* round(a b / 2^s) for 32 <= s <= 62 from three 16x16 products: with a = ah 2^16 + al, b = bh 2^16 + bl (ah, bh
+ * signed, al, bl unsigned), top = ah bh + floor((ah bl + al bh) / 2^16) satisfies top <= a b / 2^32 < top + 2 (al bl
+ * and the floor are dropped), so top + 1 is within 1 of a b / 2^32: the result is within 2^(32-s) + 1/2 LSB of the
+ * exact rounding. |top| < 2^30 + 2^16: never saturates. */
+RMC_FX_INLINE int32_t rmc_fx_mul3(int32_t a, int32_t b, unsigned s)
+{
+    const int32_t ah = rmc_fx_asr32(a, 16u), bh = rmc_fx_asr32(b, 16u);
+    const int32_t al = (int32_t)((uint32_t)a & 0xFFFFu), bl = (int32_t)((uint32_t)b & 0xFFFFu);
+    const int64_t mid = (int64_t)(ah * bl) + (int64_t)(al * bh);  /* each product fits int32 */
+    const int32_t top = ah * bh + (int32_t)rmc_fx_asr64(mid, 16u) + 1;
+    if (s == 32u) return top;
+    return rmc_fx_asr32(top, s - 32u) + (int32_t)(((uint32_t)top >> (s - 33u)) & 1u);
+}
+
+/* round(a b / 2^s) from operands rounded to 16 bits: a' = round(a / 2^ka), b' = round(b / 2^kb) (|a'|, |b'| <=
+ * 2^15 by the generator's choice of ka, kb), a' b' in 32 bits, then shifted by s - ka - kb (either way, proven to
+ * fit); the error comes from the operands' rounding, the generator bounds it */
+RMC_FX_INLINE int32_t rmc_fx_mul16(int32_t a, unsigned ka, int32_t b, unsigned kb, int s)
+{
+    uint32_t unused = 0u;
+    const int32_t p = rmc_fx_cvt(a, -(int)ka, &unused) * rmc_fx_cvt(b, -(int)kb, &unused);
+    const int d = s - (int)ka - (int)kb;
+    if (d <= 0) return rmc_fx_shl(p, (unsigned)(-d));
+    return rmc_fx_asr32(p, (unsigned)d) + (int32_t)(((uint32_t)p >> (unsigned)(d - 1)) & 1u);
+}
+
 uint32_t rmc_fx_udiv_q31(uint64_t n, uint32_t d);  /* floor(n / d) for n < d 2^31, d < 2^31 (ARMv6-M) */
 
 /* a*2^s / b truncated, -31 <= s <= 62; b == 0 saturates to the sign of a (0 for a == 0), counted */
