@@ -1,156 +1,302 @@
-"""The error budget of a fixed-point step: how much rounding error every node may make, and what the outputs
-are then predicted to carry.
+"""The error budget of a fixed-point step: which arithmetic every node gets (codegen/arith.py's Options) so that
+every output stays within its budget, and the bound each output is then predicted to keep.
 
-1. Sensitivities. The fixed-point graph (codegen/ranges.py) is rebuilt in CasADi with a perturbation added to
-   every node's value; the Jacobian of the outputs with respect to the perturbations, at zero, gives how an error
-   made at node k reaches output o. Its largest magnitude over the task samples (the same sampling as the range
-   analysis, other seeds) is S[o, k].
-2. Budgets per output element (BUDGETS: joint and heading targets, base targets, xi). The step's state written
-   back is read by the next step: an error e in stored element i reaches the next step's xi through that step's
-   sensitivity to its state input i, so the next state gets the budget that keeps this within half of xi's, and
-   xi itself keeps the other half for this step's own errors.
-3. Prediction. With each node's local error bound d[k] (proven: the rounding of its format and the stated
-   accuracy of its kernel, codegen/fixed.py chooses them), output o is predicted to stay within
-   SENSITIVITY_MARGIN * sum_k S[o, k] d[k] (first order). The d[k] are proven for every input; the S[o, k] are
-   sampled (hence the margin, as sampled ranges get guard bits).
+1. Rows: what is budgeted. The eta_d targets (BUDGETS "base", "heading", "joint"), xi (half of BUDGETS "xi":
+   the other half is left for the state written back, next), the next state (an error e in stored element i
+   reaches the next step's xi through that step's sensitivity to its state input i; each element gets the share
+   of xi's other half that keeps it there), and the operands of every comparison (first-order analysis does
+   not see a comparison flip: each operand keeps its error within COMPARE_GAP of the smallest distance between
+   the compared values over the task samples, and never needs better than COMPARE_LSBS of its own format).
+2. Sensitivities S[row, node]: |d row / d node| maximised over task samples (codegen/ranges.py's sampling,
+   another seed), by reverse-mode differentiation of the graph in numpy, all rows at once.
+3. Allocation: every node starts at its cheapest Option; while a row is predicted over its budget, the node
+   whose next Option removes the most of that row's predicted error per cycle is upgraded.
+4. Prediction per row: SENSITIVITY_MARGIN * sum_k S[row, k] d[k] + the output's own rounding, where d[k] are
+   the Options' error bounds (proven for every input: formats and the runtime's stated accuracies) and S is
+   sampled (hence the margin). The interface term is reported beside it: what the inputs' own quantization
+   (half an LSB of each real input) adds when the step is compared with the reference at real-valued inputs.
 """
 from dataclasses import dataclass
-import casadi as ca
+import math
+
 import numpy as np
 
-from rmc.model.ops import CasadiOps, wrap
-
-from . import ranges
+from . import arith, ranges
 
 BUDGETS = {"base": 2e-5, "heading": 2e-5, "joint": 2e-5, "xi": 2e-4}  # m, rad, rad, m/s or rad/s
 SENSITIVITY_MARGIN = 2.0
-N_SAMPLES = 6000
+COMPARE_GAP = 0.25
+COMPARE_LSBS = 2
+N_SAMPLES = 2000
 SEED = 23  # not the range analysis' seed
-CHUNK = 250
-
-CA_OPS = {
-    "assign": lambda a: a, "neg": lambda a: -a, "sq": lambda a: a * a, "twice": lambda a: 2 * a, "sqrt": ca.sqrt,
-    "sin": ca.sin, "cos": ca.cos, "asin": ca.asin, "acos": ca.acos, "fabs": ca.fabs, "ceil": ca.ceil,
-    "wrap": lambda a: wrap(CasadiOps, a), "not": lambda a: ca.logic_not(a), "add": lambda a, b: a + b,
-    "sub": lambda a, b: a - b, "mul": lambda a, b: a * b, "div": lambda a, b: a / b, "atan2": ca.atan2,
-    "fmin": ca.fmin, "fmax": ca.fmax, "lt": lambda a, b: a < b, "le": lambda a, b: a <= b,
-    "eq": lambda a, b: a == b, "ne": lambda a, b: a != b, "and": ca.logic_and, "or": ca.logic_or,
-    "if_else_zero": lambda c, a: ca.if_else(c, a, 0),
-}
-
-
-def output_nodes(ns):
-    """Indices of the output nodes, in node order."""
-    return [k for k, n in enumerate(ns) if n.op == "output"]
-
-
-def _key(plan):
-    return plan.law.name, plan.robot
-
-
-_FUNCTIONS, _SENSITIVITIES = {}, {}
-
-
-def _jacobian_function(plan):
-    if _key(plan) not in _FUNCTIONS:
-        _FUNCTIONS[_key(plan)] = _build_jacobian(plan)
-    return _FUNCTIONS[_key(plan)]
-
-
-def _build_jacobian(plan):
-    """CasADi Function (inputs..., perturbations) -> d outputs / d perturbations."""
-    ns, dom = plan.nodes, plan.dom
-    syms = [ca.SX.sym(name, len(iv)) for name, iv in zip(dom.names, dom.intervals)]
-    P = ca.SX.sym("p", len(ns))
-    val = [None] * len(ns)
-    for k, n in enumerate(ns):
-        if n.op == "input":
-            val[k] = syms[n.input[0]][n.input[1]] + P[k]
-        elif n.op == "const":
-            val[k] = ca.SX(n.value)
-        elif n.op == "output":
-            val[k] = val[n.args[0]]
-        else:
-            x = CA_OPS[n.op](*(val[j] for j in n.args))
-            val[k] = x if n.op in ranges.BOOL_OPS else x + P[k]
-    outs = ca.vertcat(*[val[k] for k in output_nodes(ns)])
-    return ca.Function("sensitivity", syms + [P], [ca.densify(ca.jacobian(outs, P))])
-
-
-def sensitivities(plan, n_samples=N_SAMPLES, seed=SEED):
-    """S[o, k]: the largest |d output o / d node k| over in-domain task samples (outputs in node order)."""
-    key = _key(plan) + (n_samples, seed)
-    if key not in _SENSITIVITIES:
-        _SENSITIVITIES[key] = _sample_sensitivities(plan, n_samples, seed)
-    return _SENSITIVITIES[key]
-
-
-def _sample_sensitivities(plan, n_samples, seed):
-    f = _jacobian_function(plan)
-    ns, dom = plan.nodes, plan.dom
-    rng = np.random.RandomState(seed)
-    best = np.zeros((len(output_nodes(ns)), len(ns)))
-    kept = 0
-    while kept < n_samples:
-        inputs = ranges.consistent_history(ns, ranges.sample_inputs(CHUNK * 4, rng, dom), rng, dom)
-        mask = ranges.task_mask(ns, ranges.evaluate_np(ns, inputs), inputs, dom)
-        idx = np.nonzero(mask)[0][:min(CHUNK, n_samples - kept)]
-        if not len(idx):
-            continue
-        fm = f.map(len(idx))
-        J = np.asarray(fm(*[x[idx].T for x in inputs], np.zeros((len(ns), len(idx)))))
-        J = np.abs(J.reshape(best.shape[0], len(idx), len(ns)))  # map stacks columns: (o, sample*k)
-        best = np.maximum(best, np.nan_to_num(J.max(axis=1), nan=0.0, posinf=0.0))
-        kept += len(idx)
-    return best
+CHUNK = 500
+COMPARE_OPS = ("lt", "le", "eq", "ne")
 
 
 @dataclass(frozen=True)
-class OutputBudget:
-    node: int          # the output node
-    field: str         # the contract field it writes (or the state field of a next-state output)
+class Row:
+    node: int          # the node whose value is budgeted (an output node, or a comparison operand)
+    kind: str          # "out", "next" or "compare"
+    field: str         # the contract field (the comparison node's name for "compare")
     element: int
-    kind: str          # "out" or "next"
     budget: float      # the error it may carry (SI)
 
 
-def output_budgets(plan, S):
-    """OutputBudget per output node with a budget (flags and kappa, derived from xi by the allocation, have none)."""
-    law, f = plan.law, plan.law.function(plan.robot)
-    outs = output_nodes(plan.nodes)
-    rows = {k: i for i, k in enumerate(outs)}
-    xi_rows = [rows[k] for k in outs if law.bind_out[f.name_out(plan.nodes[k].output[0])] == ("out", "xi")]
-    state_input = {name: [k for k, n in enumerate(plan.nodes) if n.op == "input"
-                          and plan.dom.names[n.input[0]] == name] for name in plan.dom.names}
-    budgets = []
-    nexts = []
-    for k in outs:
-        target = law.bind_out[f.name_out(plan.nodes[k].output[0])]
-        elem = plan.nodes[k].output[1]
+@dataclass(frozen=True)
+class Budget:
+    tiers: tuple        # chosen Option tier per node (None where the node has no choice)
+    rows: tuple         # Row
+    predicted: tuple    # per row: the predicted bound of the step's own arithmetic
+    interface: tuple    # per row: what the inputs' quantization adds against a real-valued reference
+    floor: tuple        # per row: the prediction with every node at its most accurate Option
+    met: bool           # every row's prediction within its budget
+    cost: float         # ARMv6-M cycles of the chosen Options (the model of codegen/arith.py)
+    samples: int        # task samples the sensitivities come from
+
+    def field_bounds(self, interface=True):
+        """field -> the largest predicted bound of its elements (outputs and next state), with the interface term
+        (against a reference at real-valued inputs) or without (at the inputs the integers represent)."""
+        out = {}
+        for r, p, i in zip(self.rows, self.predicted, self.interface):
+            if r.kind != "compare":
+                out[r.field] = max(out.get(r.field, 0.0), p + (i if interface else 0.0))
+        return out
+
+
+# ---------------------------------------------------------------- sensitivities
+def _partials(op, x, y=None):
+    """d op / d argument(s) at the sample values (arrays)."""
+    one = np.ones_like(x)
+    if op in ("assign", "wrap", "output"):
+        return (one,)
+    if op == "neg":
+        return (-one,)
+    if op == "twice":
+        return (2 * one,)
+    if op == "sq":
+        return (2 * x,)
+    if op == "sqrt":
+        return (0.5 / np.sqrt(x),)
+    if op == "sin":
+        return (np.cos(x),)
+    if op == "cos":
+        return (-np.sin(x),)
+    if op == "asin":
+        return (1 / np.sqrt(1 - x * x),)
+    if op == "acos":
+        return (-1 / np.sqrt(1 - x * x),)
+    if op == "fabs":
+        return (np.sign(x),)
+    if op == "add":
+        return one, one
+    if op == "sub":
+        return one, -one
+    if op == "mul":
+        return y, x
+    if op == "div":
+        return 1 / y, -x / (y * y)
+    if op == "atan2":
+        r2 = x * x + y * y
+        return y / r2, -x / r2
+    if op == "fmin":
+        return (x <= y).astype(float), (x > y).astype(float)
+    if op == "fmax":
+        return (x >= y).astype(float), (x < y).astype(float)
+    if op == "if_else_zero":
+        return np.zeros_like(x), (x != 0).astype(float)
+    return tuple(np.zeros_like(x) for _ in ((x,) if y is None else (x, y)))  # ceil, comparisons, logic
+
+
+def _backprop(ns, val, seeds):
+    """adj[k]: (rows, samples) array of d row / d node k; seeds: row -> node where that row is read."""
+    m = len(val[0])
+    adj = [None] * len(ns)
+    for r, k in enumerate(seeds):
+        if adj[k] is None:
+            adj[k] = np.zeros((len(seeds), m))
+        adj[k][r] += 1.0
+    with np.errstate(all="ignore"):
+        for k in range(len(ns) - 1, -1, -1):
+            n = ns[k]
+            if adj[k] is None or n.op in ("input", "const"):
+                continue
+            parts = _partials(n.op, *(val[j] for j in n.args))
+            for j, d in zip(n.args, parts):
+                contrib = adj[k] * np.nan_to_num(d, nan=0.0, posinf=0.0, neginf=0.0)
+                adj[j] = contrib if adj[j] is None else adj[j] + contrib
+    return adj
+
+
+def sensitivities(ns, dom, seeds, n_samples=N_SAMPLES, seed=SEED):
+    """(A[row, node, sample] = |d row / d node| at each task sample (float32), the samples' node values)."""
+    rng = np.random.RandomState(seed)
+    blocks, kept, count = [], [], 0
+    while count < n_samples:
+        inputs = ranges.consistent_history(ns, ranges.sample_inputs(CHUNK, rng, dom), rng, dom)
+        val = ranges.evaluate_np(ns, inputs)
+        mask = ranges.task_mask(ns, val, inputs, dom)
+        mask &= np.cumsum(mask) <= n_samples - count
+        if not mask.any():
+            continue
+        val = [v[mask] for v in val]
+        m = int(mask.sum())
+        A = np.zeros((len(seeds), len(ns), m), dtype=np.float32)
+        for k, a in enumerate(_backprop(ns, val, seeds)):
+            if a is not None:
+                A[:, k, :] = np.nan_to_num(np.abs(a), nan=0.0, posinf=0.0)
+        blocks.append(A)
+        kept.append(val)
+        count += m
+    values = [np.concatenate([v[k] for v in kept]) for k in range(len(ns))]
+    return np.concatenate(blocks, axis=2), values
+
+
+# ---------------------------------------------------------------- rows
+def _output_rows(law, f, ns):
+    rows, nexts = [], []
+    for k, n in enumerate(ns):
+        if n.op != "output":
+            continue
+        target, elem = law.bind_out[f.name_out(n.output[0])], n.output[1]
         if target == ("out", "xi"):
-            budgets.append(OutputBudget(k, "xi", elem, "out", BUDGETS["xi"] / 2))
+            rows.append(Row(k, "out", "xi", elem, BUDGETS["xi"] / 2))
         elif target == ("out", "eta_d"):
             kind = "base" if elem < 2 else "heading" if elem == 2 else "joint"
-            budgets.append(OutputBudget(k, "eta_d", elem, "out", BUDGETS[kind]))
-        elif target[0] == "next":
-            nexts.append((k, target[1], elem))
-    # the next step's xi reads the stored state: G[j, i] = its sensitivity to state element i
-    g = []
-    for k, name, elem in nexts:
-        node = next(n for n in state_input.get(name, []) if plan.nodes[n].input[1] == elem)
-        g.append(S[xi_rows, node])
-    if nexts:
-        G = np.array(g).T  # (xi element, next-state element)
-        used = np.maximum((G > 0).sum(axis=1), 1)
-        for i, (k, name, elem) in enumerate(nexts):
-            with np.errstate(divide="ignore"):
-                share = np.where(G[:, i] > 0, BUDGETS["xi"] / 2 / (used * G[:, i]), np.inf)
-            if np.isfinite(share.min()):
-                budgets.append(OutputBudget(k, name, elem, "next", float(share.min())))
-    return budgets
+            rows.append(Row(k, "out", "eta_d", elem, BUDGETS[kind]))
+        elif target[0] == "next" and law.field(target[1]).kind not in ("sign", "count"):
+            nexts.append(Row(k, "next", target[1], elem, math.inf))
+    return rows, nexts
 
 
-def predicted(S, plan, budgets, local):
-    """Per OutputBudget: the predicted bound SENSITIVITY_MARGIN * sum_k S[o, k] local[k]."""
-    rows = {k: i for i, k in enumerate(output_nodes(plan.nodes))}
-    return [SENSITIVITY_MARGIN * float(S[rows[b.node]] @ local) for b in budgets]
+def _next_budgets(ns, dom, rows, nexts, S):
+    """Each stored element's share of half of xi's budget, through the next step's sensitivity to it
+    (S[row, node]: the largest sensitivity over the samples)."""
+    xi = [i for i, r in enumerate(rows) if r.field == "xi"]
+    out = []
+    G = np.zeros((len(xi), len(nexts)))
+    for c, r in enumerate(nexts):
+        node = next(k for k, n in enumerate(ns) if n.op == "input" and dom.names[n.input[0]] == r.field
+                    and n.input[1] == r.element)
+        G[:, c] = S[xi, node]
+    used = np.maximum((G > 0).sum(axis=1), 1)
+    for c, r in enumerate(nexts):
+        with np.errstate(divide="ignore"):
+            share = np.where(G[:, c] > 0, BUDGETS["xi"] / 2 / (used * G[:, c]), np.inf)
+        out.append(Row(r.node, r.kind, r.field, r.element, float(share.min())))
+    return out
+
+
+def _compare_rows(g, values):
+    rows = []
+    for k, n in enumerate(g.ns):
+        if n.op not in COMPARE_OPS:
+            continue
+        a, b = n.args
+        gap = float(np.min(np.abs(values[a] - values[b]), initial=math.inf))
+        for j in n.args:
+            if g.ns[j].op in ("const", "input"):
+                continue
+            budget = max(COMPARE_LSBS * arith.lsb(g.fr[j]), COMPARE_GAP * gap)
+            rows.append(Row(j, "compare", f"v{k}", n.args.index(j), budget))
+    return rows
+
+
+# ---------------------------------------------------------------- allocation
+def _choices(g):
+    """Per node: its Options (an empty list where there is nothing to choose or charge)."""
+    out = []
+    for k, n in enumerate(g.ns):
+        if n.op in ("sin", "cos"):
+            out.append([arith.sincos_option(g, k)])
+        elif n.op in ("input", "const", "output"):
+            out.append([])
+        else:
+            out.append(arith.options(g, k))
+    return out
+
+
+def _own_rounding(g, rows, out_frac):
+    """Per row: the rounding of an output written at its interface format coarser than its node's."""
+    out = []
+    for r in rows:
+        src = g.ns[r.node].args[0] if g.ns[r.node].op == "output" else r.node
+        f = out_frac.get(r.field) if r.kind != "compare" else None
+        out.append(arith.lsb(f) / 2 if f is not None and f < g.fr[src] else 0.0)
+    return np.array(out)
+
+
+def _effect(A, errors):
+    """Per row and sample: SENSITIVITY_MARGIN * sum over charged nodes of A[row, node, sample] * error."""
+    out = np.zeros((A.shape[0], A.shape[2]))
+    for j, e in errors.items():
+        out += A[:, j, :] * e
+    return SENSITIVITY_MARGIN * out
+
+
+def _delta(a, b):
+    return {j: b.errors.get(j, 0.0) - a.errors.get(j, 0.0) for j in set(a.errors) | set(b.errors)}
+
+
+def allocate(g, rows, A, out_frac):
+    """(Options per node, the picked index per node, predicted per row, floor per row): module docstring step 3.
+    A row's prediction is its largest per-sample bound (errors of every sign aligned at each sample); its floor is
+    the prediction with every node at its most accurate Option. Where the floor is over the budget, the target is
+    the floor plus the budget (the tiers may add the budget to what kernels and formats cannot avoid)."""
+    opts = _choices(g)
+    pick = [0] * len(opts)
+    base = _own_rounding(g, rows, out_frac)[:, None]
+    zeros = np.zeros((len(rows), A.shape[2]))
+    floor = (base + sum((_effect(A, os[-1].errors) for os in opts if os), zeros)).max(axis=1)
+    budget = np.array([r.budget for r in rows])
+    target = np.where(floor > budget, floor + budget, budget)
+    P = base + sum((_effect(A, os[0].errors) for os in opts if os), zeros)
+    stuck = np.zeros(len(rows), dtype=bool)
+    while True:
+        pred = P.max(axis=1)
+        over = np.where((pred > target) & ~stuck, pred / target, 0.0)
+        if not over.any():
+            break
+        r = int(np.argmax(over))
+        s = int(np.argmax(P[r]))
+        best, gain = None, 0.0
+        for k, os in enumerate(opts):
+            if pick[k] + 1 < len(os):
+                d = _delta(os[pick[k]], os[pick[k] + 1])
+                dcost = max(os[pick[k] + 1].cost - os[pick[k]].cost, 1.0)
+                save = -sum(float(A[r, j, s]) * e for j, e in d.items()) / dcost
+                if save > gain:
+                    best, gain = k, save
+        if best is None:
+            stuck[r] = True  # no upgrade lowers this row at its worst sample
+            continue
+        P += _effect(A, _delta(opts[best][pick[best]], opts[best][pick[best] + 1]))
+        pick[best] += 1
+    return opts, pick, P.max(axis=1), floor
+
+
+def interface_term(g, dom, law, A):
+    """Per row: SENSITIVITY_MARGIN * the largest per-sample sum over real inputs of A * half an LSB of the input's
+    format."""
+    q = {k: arith.lsb(g.fr[k]) / 2 for k, n in enumerate(g.ns)
+         if n.op == "input" and law.field(dom.names[n.input[0]]).kind not in ("sign", "count")}
+    return _effect(A, q).max(axis=1)
+
+
+def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, n_samples=N_SAMPLES, seed=SEED):
+    """The Budget of one law's fixed-point graph (and the chosen Option per node, for the generator)."""
+    g = arith.Graph(nodes, node_ranges)
+    f = law.function(robot)
+    rows, nexts = _output_rows(law, f, nodes)
+    A, values = sensitivities(nodes, dom, [r.node for r in rows + nexts], n_samples, seed)
+    nexts = _next_budgets(nodes, dom, rows, nexts, A.max(axis=2))
+    compare = _compare_rows(g, values)
+    if compare:
+        A = np.concatenate([A, sensitivities(nodes, dom, [r.node for r in compare], n_samples, seed)[0]])
+    rows = rows + nexts + compare
+    opts, pick, pred, floor = allocate(g, rows, A, out_frac)
+    chosen = tuple(os[p] if os else None for os, p in zip(opts, pick))
+    cost = sum(o.cost for o in chosen if o is not None)
+    budget = Budget(tuple(o.tier if o else None for o in chosen), tuple(rows), tuple(float(x) for x in pred),
+                    tuple(float(x) for x in interface_term(g, dom, law, A)), tuple(float(x) for x in floor),
+                    bool(np.all(pred <= np.array([r.budget for r in rows]))), float(cost), A.shape[2])
+    return budget, chosen

@@ -12,7 +12,7 @@ import math
 
 from rmc.model import contract
 
-from . import cheader, domain, ranges, runtime
+from . import arith, budget, cheader, domain, ranges, runtime
 from .cheader import prefix
 from .variants import VARIANTS
 
@@ -40,6 +40,8 @@ class Plan:
     ranges: list            # codegen.ranges.NodeRange per node
     out_frac: dict          # output field -> fraction bits
     kept: int               # task samples the sampled bounds come from
+    budget: object = None   # codegen.budget.Budget: the error budget, predicted bounds
+    chosen: tuple = ()      # codegen.arith.Option per node (None where there is no choice)
 
     def formats(self):
         """Interface fraction bits of every real field (what the header states)."""
@@ -61,15 +63,12 @@ def plan(law_name, robot, n_samples=SAMPLES):
             target = law.bind_out[f.name_out(n.output[0])]
             if target[0] == "out":
                 out_frac[target[1]] = min(out_frac.get(target[1], 62), rs[k].frac, 30)
-    return Plan(law, robot, dom, ns, rs, out_frac, kept)
+    b, chosen = budget.plan_budget(law, robot, dom, ns, rs, out_frac)
+    return Plan(law, robot, dom, ns, rs, out_frac, kept, b, chosen)
 
 
 def _int(v, frac):
     return int(round(v * 2.0 ** frac))
-
-
-def _lit(i):
-    return f"INT32_C({i})" if i >= 0 else f"-INT32_C({-i})"
 
 
 def _cvt(expr, d):
@@ -77,60 +76,22 @@ def _cvt(expr, d):
     return expr if d == 0 else f"rmc_fx_cvt({expr}, {d}, &sat)"
 
 
-def _arith(op, a, v, fa, fo):
-    """C expression of an arithmetic node (not input, const, output, sin/cos)."""
-    if op in ("add", "sub"):
-        c = min(max(fa), min(fa) + 31)
-        assert c - fa[0] <= 31 and c - fa[1] <= 31 and 0 <= c - fo <= 62
-        return f"rmc_fx_{op}({v(a[0])}, {c - fa[0]}, {v(a[1])}, {c - fa[1]}, {c - fo}u, &sat)"
-    if op == "mul":
-        return f"rmc_fx_mul({v(a[0])}, {v(a[1])}, {fa[0] + fa[1] - fo}u, &sat)"
-    if op == "sq":
-        return f"rmc_fx_mul({v(a[0])}, {v(a[0])}, {2 * fa[0] - fo}u, &sat)"
-    if op == "twice":
-        return _cvt(v(a[0]), fo - fa[0] + 1)
-    if op == "assign":
-        return _cvt(v(a[0]), fo - fa[0])
-    if op in ("neg", "fabs"):
-        return f"rmc_fx_{'neg' if op == 'neg' else 'abs'}({_cvt(v(a[0]), fo - fa[0])}, &sat)"
-    if op == "div":
-        return f"rmc_fx_div({v(a[0])}, {v(a[1])}, {fo + fa[1] - fa[0]}, &sat)"
-    if op == "sqrt":
-        return f"rmc_fx_sqrt({v(a[0])}, {2 * fo - fa[0]}, &sat)"
-    if op == "atan2":
-        c = min(fa)
-        return _cvt(f"rmc_fx_atan2({_cvt(v(a[0]), c - fa[0])}, {_cvt(v(a[1]), c - fa[1])})", fo - 29)
-    if op in ("acos", "asin"):
-        return _cvt(f"rmc_fx_{op}({_cvt(v(a[0]), 30 - fa[0])}, &sat)", fo - 29)
-    if op == "wrap":
-        fw = min(max(fa[0], 24), 28)  # rmc_fx_wrap takes 24..28 fraction bits (2 pi fits, few turns)
-        return f"rmc_fx_wrap({_cvt(v(a[0]), fw - fa[0])}, {fw}, {fo}, &sat)"
-    if op == "ceil":
-        return _cvt(f"rmc_fx_ceil_int({v(a[0])}, {fa[0]}u)", fo) if fa[0] > 0 else _cvt(v(a[0]), fo - fa[0])
-    if op in ("fmin", "fmax"):
-        return f"rmc_fx_{op[1:]}({_cvt(v(a[0]), fo - fa[0])}, {_cvt(v(a[1]), fo - fa[1])})"
-    if op in ("lt", "le", "eq", "ne"):
-        c = min(max(fa), min(fa) + 31)
-        sym = {"lt": "<", "le": "<=", "eq": "==", "ne": "!="}[op]
-        return f"(int32_t)(rmc_fx_align({v(a[0])}, {c - fa[0]}) {sym} rmc_fx_align({v(a[1])}, {c - fa[1]}))"
-    if op == "not":
-        return f"(int32_t)({v(a[0])} == 0)"
-    if op in ("and", "or"):
-        return f"(int32_t)({v(a[0])} != 0 {'&&' if op == 'and' else '||'} {v(a[1])} != 0)"
-    if op == "if_else_zero":
-        return f"{v(a[0])} != 0 ? {_cvt(v(a[1]), fo - fa[1])} : 0"
-    raise ValueError(f"fixed point: op {op!r} is not supported")
+def _namer(ns, fr):
+    """v(j): the C name of node j's value (a constant's literal at its own format)."""
+    def v(j):
+        return arith.lit(arith.const_int(ns[j].value, fr[j])) if ns[j].op == "const" else f"v{j}"
+    return v
 
 
 def node_statements(p):
     """C statements, one per node (sin/cos of one angle share a single rmc_fx_sincos call)."""
     ns, rs, dom = p.nodes, p.ranges, p.dom
-    fr = [r.frac for r in rs]
+    g = arith.Graph(ns, rs)
     sincos = {}
     for k, n in enumerate(ns):
         op, a = n.op, n.args
-        v = lambda j: f"v{j}"  # noqa: E731
-        fo = fr[k]
+        v = _namer(ns, g.fr)
+        fo = g.fr[k]
         if op == "output":
             continue
         if op == "input":
@@ -138,20 +99,16 @@ def node_statements(p):
             yield f"const int32_t v{k} = x_{name}[{n.input[1]}];"
             continue
         if op == "const":
-            yield f"const int32_t v{k} = {_lit(_int(n.value, fo))};"
-            continue
-        fa = [fr[j] for j in a]
+            continue  # a literal where it is used (at the format its user needs)
         if op in ("sin", "cos"):
             if a[0] not in sincos:
                 sincos[a[0]] = k
-                arg, f_arg = v(a[0]), fa[0]
-                if f_arg > 31:
-                    arg, f_arg = _cvt(arg, 31 - f_arg), 31
+                arg, f_arg = arith.angle_argument(g, a[0])
                 yield f"int32_t s{k}, c{k};"
-                yield f"rmc_fx_sincos(rmc_fx_bam({arg}, {f_arg}), &s{k}, &c{k});"
+                yield f"rmc_fx_sincos(rmc_fx_bam({arg(v)}, {f_arg}), &s{k}, &c{k});"
             e = _cvt(f"{'s' if op == 'sin' else 'c'}{sincos[a[0]]}", fo - 30)
         else:
-            e = _arith(op, a, v, fa, fo)
+            e = p.chosen[k].emit(v)
         yield f"const int32_t v{k} = {e};"
         if op not in ranges.BOOL_OPS and op != "if_else_zero" or "cvt" in e:
             yield f"RMC_FX_NODE({k}, v{k});"
@@ -210,13 +167,13 @@ def _init(p):
     body = ["    if (!s) return;"]
     for elem, value in cheader.initial_values(p.law):
         name = elem.split("[")[0]
-        body.append(f"    s->{elem} = {int(value) if name not in fracs else _lit(_int(value, fracs[name]))};")
+        body.append(f"    s->{elem} = {int(value) if name not in fracs else arith.lit(_int(value, fracs[name]))};")
     return [f"void {pre}_init({pre}_state *s)", "{"] + body + ["}", ""]
 
 
 def _reset(p, indent):
     fracs = p.formats()
-    return [f"{indent}s->{name} = {_lit(_int(v, fracs[name]))};" for name, v in sorted(p.law.reset_on_safe.items())]
+    return [f"{indent}s->{name} = {arith.lit(_int(v, fracs[name]))};" for name, v in sorted(p.law.reset_on_safe.items())]
 
 
 def _safe_command(p):
@@ -269,6 +226,7 @@ def _outputs(p):
     """Statements copying the graph's outputs into out, the flags into `flags`, next state into `nx_<field>`."""
     f = p.law.function(p.robot)
     fracs = p.formats()
+    v = _namer(p.nodes, [r.frac for r in p.ranges])
     lines = []
     for k, n in enumerate(p.nodes):
         if n.op != "output":
@@ -276,10 +234,10 @@ def _outputs(p):
         src = n.args[0]
         target = p.law.bind_out[f.name_out(n.output[0])]
         if target[0] == "status":
-            lines.append(f"flags = (int32_t)rmc_fx_rshr64(v{src}, {max(p.ranges[src].frac, 0)}u);")
+            lines.append(f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {max(p.ranges[src].frac, 0)}u);")
             continue
         name = target[1]
-        value = _cvt(f"v{src}", fracs[name] - p.ranges[src].frac)
+        value = _cvt(v(src), fracs[name] - p.ranges[src].frac)
         if target[0] == "out":
             lines.append(f"out->{name}[{n.output[1]}] = {value};")
     return lines
@@ -290,6 +248,7 @@ def _write_next(p):
     become a memcpy call); the interval bound proves each conversion cannot saturate."""
     f = p.law.function(p.robot)
     fracs = p.formats()
+    v = _namer(p.nodes, [r.frac for r in p.ranges])
     lines = []
     for n in p.nodes:
         if n.op != "output":
@@ -300,7 +259,7 @@ def _write_next(p):
         src, name = n.args[0], target[1]
         assert max(abs(p.ranges[src].lo), abs(p.ranges[src].hi)) * 2.0 ** fracs[name] < 2 ** 31 - 1, name
         elem = f"s->{name}[{n.output[1]}]" if p.law.field(name).size else f"s->{name}"
-        lines.append(f"        {elem} = {_cvt(f'v{src}', fracs[name] - p.ranges[src].frac)};")
+        lines.append(f"        {elem} = {_cvt(v(src), fracs[name] - p.ranges[src].frac)};")
     return lines
 
 

@@ -8,10 +8,9 @@ word and integer state must match exactly.
 - f32: float carries 24 bits (unit roundoff 6e-8). The step is about 800 operations deep with acos near its
   clamp and a feedforward by differentiation, so allow 11 bits of loss: rtol 2^-13 ~ 1.2e-4, and atol 1e-4
   (0.1 mm, 0.1 mrad, 0.1 mm/s) for elements near zero.
-- fx: per field, four LSBs of its own format (outputs: from range analysis), rtol 1e-6 for the internal roundings
-  on large values, plus what first-order propagation adds: a law made for one rate (the difference feedforward
-  rate (1.5 D_k - 0.5 D_k-1), each D a difference of two eta_d) carries 4 rate times eta_d's bound into xi; the
-  command kappa is the allocation of xi (kappa = A xi), so its bound adds ||A||_inf times xi's.
+- fx: per field, the error budget's predicted bound (codegen/budget.py: the step's own arithmetic plus what the
+  inputs' quantization adds against a reference at real-valued inputs), at least four LSBs of the field's format;
+  the command kappa is the allocation of xi (kappa = A xi), so its bound is ||A||_inf times xi's.
 Every tolerance is per field (`golden(ctrl)`: field name -> Tolerance).
 """
 from dataclasses import dataclass
@@ -19,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rmc.model import kinematics
+
+from . import fixed
 
 
 @dataclass(frozen=True)
@@ -46,12 +47,11 @@ def golden(ctrl):
     reals = [fl for fl in law.outputs + law.state if fl.name not in exact]
     if not ctrl.variant.fixed:
         return {**{fl.name: FLOAT_GOLDEN[ctrl.variant.name] for fl in reals}, **exact}
-    atol = {fl.name: FX_GOLDEN_LSBS * 2.0 ** -ctrl.formats[fl.name] for fl in reals}
-    if law.rate:
-        atol["xi"] += 4 * law.rate * atol["eta_d"]
+    predicted = fixed.plan(law.name, ctrl.robot).budget.field_bounds()
     cmd, scaled = law.limited[0], law.limited[1]
     gain = float(np.max(np.sum(np.abs(kinematics.allocation_matrix(ctrl.robot)), axis=1)))
-    atol[cmd] += gain * atol[scaled]
+    predicted[cmd] = gain * predicted[scaled]
+    atol = {fl.name: max(FX_GOLDEN_LSBS * 2.0 ** -ctrl.formats[fl.name], predicted.get(fl.name, 0.0)) for fl in reals}
     return {**{name: Tolerance(atol=a, rtol=FX_GOLDEN_RTOL) for name, a in atol.items()}, **exact}
 
 

@@ -416,10 +416,12 @@ def test_rmc_sil_variant_fixed_json(law):
     assert res["max_abs_diff_xi"] < 1e-3
 
 
-def test_exact_wrist_singularity_reports_saturation():
+def test_exact_wrist_singularity_reports_a_fault_or_the_safe_command():
     """Outside the task margins: at the exact wrist singularity the reference's feedforward is NaN (it stops with
-    NONFINITE_RESULT); the fixed-point step's acos derivative saturates instead and says so. q6 and q4 are not
-    determined there, so eta_d is not compared."""
+    NONFINITE_RESULT). The fixed-point step must not return a command as if nothing happened: either its acos
+    derivative saturates and says so, or the rounding of the q5 acos argument (exactly +-1 here, on the reachability
+    test's threshold) makes it unreachable, and the step returns the safe command. q6 and q4 are not determined
+    there, so eta_d is not compared."""
     from test_ccontroller import wrist_singular_sample
     b = (-1, 1, 1)
     rho, rd, rdd = wrist_singular_sample()
@@ -428,7 +430,11 @@ def test_exact_wrist_singularity_reports_saturation():
     assert ref[3] & laws.FLAG_NONFINITE_RESULT
     c = fx(branch=b, q6_seed=0.3)
     xi, kappa, eta_d, status = c.step(eta, rho, rd, rdd)
-    assert status & SAT
+    assert status & (SAT | contract.SAFE_BITS)
+    if status & contract.SAFE_BITS:
+        safe = contract.safe_command(c.law, {"eta": eta})
+        assert np.array_equal(xi, safe["xi"]) and np.array_equal(kappa, safe["kappa"])
+        return
     assert np.all(np.abs(xi) < 2.0 ** (31 - c.ctrl.formats["xi"]))
     eta_d_ref = los.resolve(JR2, rho, rd, rdd, branch=b, q6_seed=0.3)[0]
     assert np.allclose(eta_d[:3], eta_d_ref[:3], atol=1e-6)  # the base target does not depend on the wrist

@@ -1,0 +1,283 @@
+"""How each node of a fixed-point graph is computed: its arithmetic tier, the C expression, the cycles it costs
+and the rounding error it makes, side by side (the generator emits the expression, the error budget of
+codegen/budget.py adds up the errors and picks the tiers).
+
+An Option of a node is one way to compute it: `cost` (ARMv6-M cycles, the measured micro-costs of the runtime's
+inline functions inside a step), `errors` ({node: absolute error bound}: the node's own rounding, and the rounding
+of each operand the node converts to another format, charged to that operand, whose sensitivity carries it) and
+`emit(v)` (the C expression; v(j) names node j's local). Options of a node come cheapest first; where a tier is
+not available (a shift not proven to fit, a product shift outside a kernel's range) it is not offered.
+
+Every error bound here holds for every input: it follows from the formats and the runtime's stated accuracies,
+not from samples. A left shift or an unchecked 32-bit sum is used only where the node's (or operand's) proven
+interval, with FIT_HEADROOM for the errors accumulated upstream, fits the format; otherwise the checked form
+(saturating, counted) or the 64-bit form is emitted.
+"""
+from dataclasses import dataclass, field
+import math
+from typing import Callable
+
+INT32_MAX = 2 ** 31 - 1
+FIT_HEADROOM = 1 + 2 ** -6   # a proven magnitude must fit with 1/64 to spare for upstream rounding error
+MUL3_MAX_SHIFT = 2           # the 3-MULS top word shifted left by at most 2 (its error at most 4 LSB)
+
+# ARMv6-M cycles inside a step at -O2 (measured on the emulator's timing model, see docs/fixed-point.md)
+COST = {"add32": 5, "add32s": 9, "add64": 39, "mul3": 18, "mul64": 50, "cvt": 3, "cmp32": 3, "cmp64": 20}
+
+# the runtime's kernels: stated accuracy (absolute, radians or result units) at their fixed result formats
+KERNELS = {
+    "sincos": {"error": 4e-9, "out_frac": 30, "cost": 362},
+    "atan2": {"error": 1e-7, "out_frac": 29, "cost": 533},
+    "acos": {"error": 1e-7, "out_frac": 29, "cost": 1086},
+    "asin": {"error": 1e-7, "out_frac": 29, "cost": 1086},
+}
+BAM_ERROR_TURNS = 2 ** -30    # rmc_fx_bam: 2^-30 turn + 2.4e-10 |angle|
+BAM_ERROR_REL = 2.4e-10
+
+
+@dataclass(frozen=True)
+class Option:
+    tier: str
+    cost: float
+    errors: dict = field(default_factory=dict)   # node -> absolute error bound charged to it
+    emit: Callable = None                       # v -> C expression
+
+
+def lsb(f):
+    return 2.0 ** -f
+
+
+def lit(i):
+    return f"INT32_C({i})" if i >= 0 else f"-INT32_C({-i})"
+
+
+def const_int(value, f):
+    """round(value 2^f), clamped to +-INT32_MAX (a constant that does not fit is the nearest that does)."""
+    return max(-INT32_MAX, min(INT32_MAX, int(round(value * 2.0 ** f))))
+
+
+class Graph:
+    """The nodes, their ranges and formats, and what can be proven about shifting them."""
+
+    def __init__(self, nodes, ranges):
+        self.ns, self.rs = nodes, ranges
+        self.fr = [r.frac for r in ranges]
+
+    def magnitude(self, j):
+        """A bound on |node j|'s fixed-point value: its interval (proven, or the saturation range it cannot leave)."""
+        r = self.rs[j]
+        return max(abs(r.lo), abs(r.hi))
+
+    def fits(self, j, f):
+        """Node j's value, with headroom for upstream error, is proven to fit at f fraction bits."""
+        m = self.magnitude(j)
+        return math.isfinite(m) and m * FIT_HEADROOM * 2.0 ** f <= INT32_MAX
+
+    def convert(self, j, f, v):
+        """(C expression of node j at f fraction bits, its rounding error). Constants become literals at f
+        (never a saturating conversion of a rounded constant); left shifts unchecked where proven to fit."""
+        n, fa = self.ns[j], self.fr[j]
+        if n.op == "const":
+            i = const_int(n.value, f)
+            return lit(i), abs(n.value - i * lsb(f))
+        d = f - fa
+        if d == 0:
+            return v(j), 0.0
+        if d < 0:
+            return f"rmc_fx_cvt({v(j)}, {d}, &sat)", (lsb(f) / 2 if d > -64 else 0.0)
+        if self.fits(j, f):
+            return f"rmc_fx_shl({v(j)}, {d}u)", 0.0
+        return f"rmc_fx_cvt({v(j)}, {d}, &sat)", 0.0
+
+    def shift_proven(self, j, f):
+        """Converting node j to f needs no saturation check (a right shift, or a left shift proven to fit)."""
+        if self.ns[j].op == "const":
+            return abs(self.ns[j].value) * 2.0 ** f <= INT32_MAX + 0.5
+        return f <= self.fr[j] or self.fits(j, f)
+
+
+def _charge(errors, j, e):
+    if e:
+        errors[j] = errors.get(j, 0.0) + e
+
+
+def _sum_options(g, k):
+    n, a, fo = g.ns[k], g.ns[k].args, g.fr[k]
+    fa = [g.fr[j] for j in a]
+    opts = []
+    if all(g.shift_proven(j, fo) for j in a):
+        def emit32(v, checked=not g.fits(k, fo)):
+            (x, _), (y, _) = g.convert(a[0], fo, v), g.convert(a[1], fo, v)
+            return f"rmc_fx_{n.op}32s({x}, {y}, &sat)" if checked else f"rmc_fx_{n.op}32({x}, {y})"
+        errors = {}
+        for j in a:
+            _charge(errors, j, g.convert(j, fo, lambda i: "")[1])
+        opts.append(Option("add32s" if not g.fits(k, fo) else "add32", COST["add32s" if not g.fits(k, fo) else "add32"],
+                           errors, emit32))
+    c = min(max(fa), min(fa) + 31)
+    if c - fo <= 62:
+        def emit64(v):
+            return f"rmc_fx_{n.op}({v(a[0])}, {c - fa[0]}, {v(a[1])}, {c - fa[1]}, {c - fo}u, &sat)"
+        own = lsb(fo) / 2 if c > fo else 0.0
+        errors = {k: own} if own else {}
+        for j, f in zip(a, fa):
+            if f > c:
+                _charge(errors, j, lsb(c) / 2)
+        opts.append(Option("add64", COST["add64"], errors, emit64))
+    return opts
+
+
+def _product_options(g, k):
+    n, fo = g.ns[k], g.fr[k]
+    a = (n.args[0], n.args[0]) if n.op == "sq" else n.args
+    s = g.fr[a[0]] + g.fr[a[1]] - fo
+    opts = []
+    if s >= 32:
+        own = (1.0 if s == 32 else 2.0 ** (32 - s) + 0.5) * lsb(fo)
+        opts.append(Option("mul3", COST["mul3"], {k: own}, lambda v: f"rmc_fx_mul3({v(a[0])}, {v(a[1])}, {s}u)"))
+    elif s >= 32 - MUL3_MAX_SHIFT:
+        d = 32 - s
+        if g.fits(k, fo):
+            def emit(v):
+                return f"rmc_fx_shl(rmc_fx_mul3({v(a[0])}, {v(a[1])}, 32u), {d}u)"
+            opts.append(Option("mul3", COST["mul3"] + 1, {k: lsb(fo - d)}, emit))
+    opts.append(Option("mul64", COST["mul64"], {k: lsb(fo) / 2} if s > 0 else {},
+                       lambda v: f"rmc_fx_mul({v(a[0])}, {v(a[1])}, {s}u, &sat)"))
+    return opts
+
+
+def _compare_options(g, k):
+    n, a = g.ns[k], g.ns[k].args
+    fa = [g.fr[j] for j in a]
+    sym = {"lt": "<", "le": "<=", "eq": "==", "ne": "!="}[n.op]
+    c = max(fa)
+    if all(g.shift_proven(j, c) and g.convert(j, c, str)[1] == 0.0 for j in a):
+        def emit32(v):
+            return f"(int32_t)({g.convert(a[0], c, v)[0]} {sym} {g.convert(a[1], c, v)[0]})"
+        return [Option("cmp32", COST["cmp32"], {}, emit32)]
+    c = min(max(fa), min(fa) + 31)
+
+    def emit64(v):
+        return f"(int32_t)(rmc_fx_align({v(a[0])}, {c - fa[0]}) {sym} rmc_fx_align({v(a[1])}, {c - fa[1]}))"
+    return [Option("cmp64", COST["cmp64"], {}, emit64)]
+
+
+def _kernel_out(g, k, call, f_kernel):
+    """A kernel's result (at f_kernel bits) put at the node's format: expression and rounding error."""
+    fo = g.fr[k]
+    if fo >= f_kernel:
+        return (call if fo == f_kernel else f"rmc_fx_cvt({call}, {fo - f_kernel}, &sat)"), 0.0
+    return f"rmc_fx_cvt({call}, {fo - f_kernel}, &sat)", lsb(fo) / 2
+
+
+def _kernel_options(g, k):
+    n, a, fo = g.ns[k], g.ns[k].args, g.fr[k]
+    fa = [g.fr[j] for j in a]
+    if n.op == "atan2":
+        c = min(fa)
+        spec = KERNELS["atan2"]
+
+        def emit(v):
+            call = f"rmc_fx_atan2({g.convert(a[0], c, v)[0]}, {g.convert(a[1], c, v)[0]})"
+            return _kernel_out(g, k, call, spec["out_frac"])[0]
+        errors = {k: spec["error"] + _kernel_out(g, k, "", spec["out_frac"])[1]}
+        for j in a:
+            # an operand rounded by e moves the angle by at most e / r; r is not bounded below, so the
+            # conversion is exact (c = the coarser operand's format: only the finer one shifts, rounding)
+            _charge(errors, j, g.convert(j, c, str)[1])
+        return [Option("atan2", spec["cost"], errors, emit)]
+    spec = KERNELS[n.op]
+
+    def emit(v):
+        call = f"rmc_fx_{n.op}({g.convert(a[0], 30, v)[0]}, &sat)"
+        return _kernel_out(g, k, call, spec["out_frac"])[0]
+    errors = {k: spec["error"] + _kernel_out(g, k, "", spec["out_frac"])[1]}
+    _charge(errors, a[0], g.convert(a[0], 30, str)[1])
+    return [Option(n.op, spec["cost"], errors, emit)]
+
+
+def _unary(g, k, name):
+    """assign, twice, neg, fabs: the operand converted to the node's format (twice: 2 a at f is a at f + 1), then
+    name (none for assign and twice)."""
+    n, fo = g.ns[k], g.fr[k]
+    j = n.args[0]
+    f_to = fo + 1 if n.op == "twice" else fo
+    e = g.convert(j, f_to, str)[1]
+
+    def emit(v):
+        x = g.convert(j, f_to, v)[0]
+        return x if name is None else f"rmc_fx_{name}({x}, &sat)"
+    return [Option("cvt", COST["cvt"], {j: e} if e else {}, emit)]
+
+
+def options(g, k):
+    """The Options of node k (not input, const, output, sin/cos: see sincos_options), cheapest first."""
+    n = g.ns[k]
+    op, a, fo = n.op, n.args, g.fr[k]
+    if op in ("add", "sub"):
+        return _sum_options(g, k)
+    if op in ("mul", "sq"):
+        return _product_options(g, k)
+    if op in ("lt", "le", "eq", "ne"):
+        return _compare_options(g, k)
+    if op in ("atan2", "acos", "asin"):
+        return _kernel_options(g, k)
+    if op in ("assign", "twice"):
+        return _unary(g, k, None)
+    if op in ("neg", "fabs"):
+        return _unary(g, k, "neg" if op == "neg" else "abs")
+    if op == "div":
+        fa = [g.fr[j] for j in a]
+        return [Option("div", 300, {k: lsb(fo)},
+                       lambda v: f"rmc_fx_div({v(a[0])}, {v(a[1])}, {fo + fa[1] - fa[0]}, &sat)")]
+    if op == "sqrt":
+        return [Option("sqrt", 555, {k: lsb(fo) / 2}, lambda v: f"rmc_fx_sqrt({v(a[0])}, {2 * fo - g.fr[a[0]]}, &sat)")]
+    if op == "wrap":
+        fw = min(max(g.fr[a[0]], 24), 28)  # rmc_fx_wrap takes 24..28 fraction bits (2 pi fits, few turns)
+        x_err = g.convert(a[0], fw, str)[1]
+        turns = math.ceil(g.magnitude(a[0]) / (2 * math.pi)) + 1
+        own = turns * lsb(fw) + (lsb(fo) / 2 if fo < fw else 0.0)
+        errors = {k: own}
+        _charge(errors, a[0], x_err)
+        return [Option("wrap", 30, errors, lambda v: f"rmc_fx_wrap({g.convert(a[0], fw, v)[0]}, {fw}, {fo}, &sat)")]
+    if op == "ceil":
+        fa = g.fr[a[0]]
+        if fa > 0:
+            return [Option("ceil", 10, {}, lambda v: _cvt_expr(f"rmc_fx_ceil_int({v(a[0])}, {fa}u)", fo))]
+        return [Option("ceil", 3, {}, lambda v: g.convert(a[0], fo, v)[0])]
+    if op in ("fmin", "fmax"):
+        errors = {}
+        for j in a:
+            _charge(errors, j, g.convert(j, fo, str)[1])
+        return [Option(op, 6, errors, lambda v: f"rmc_fx_{op[1:]}({g.convert(a[0], fo, v)[0]}, "
+                                                 f"{g.convert(a[1], fo, v)[0]})")]
+    if op == "not":
+        return [Option(op, 2, {}, lambda v: f"(int32_t)({v(a[0])} == 0)")]
+    if op in ("and", "or"):
+        return [Option(op, 4, {}, lambda v: f"(int32_t)({v(a[0])} != 0 {'&&' if op == 'and' else '||'} {v(a[1])} != 0)")]
+    if op == "if_else_zero":
+        e = g.convert(a[1], fo, str)[1]
+        return [Option(op, 4, {a[1]: e} if e else {},
+                       lambda v: f"{v(a[0])} != 0 ? {g.convert(a[1], fo, v)[0]} : 0")]
+    raise ValueError(f"fixed point: op {op!r} is not supported")
+
+
+def _cvt_expr(expr, d):
+    return expr if d == 0 else f"rmc_fx_cvt({expr}, {d}, &sat)"
+
+
+def angle_argument(g, j):
+    """(C expression of angle node j at <= 31 fraction bits, its format) for rmc_fx_bam."""
+    f = min(g.fr[j], 31)
+    return (lambda v: g.convert(j, f, v)[0]), f
+
+
+def sincos_option(g, k):
+    """The one rmc_fx_sincos call of an angle (shared by its sin and cos nodes): errors of node k's value."""
+    n, fo = g.ns[k], g.fr[k]
+    j = n.args[0]
+    spec = KERNELS["sincos"]
+    f = min(g.fr[j], 31)
+    bam = 2 * math.pi * BAM_ERROR_TURNS + BAM_ERROR_REL * g.magnitude(j) + g.convert(j, f, str)[1]
+    own = spec["error"] + bam + (lsb(fo) / 2 if fo < spec["out_frac"] else 0.0)
+    return Option("sincos", spec["cost"] / 2, {k: own}, None)
