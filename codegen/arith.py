@@ -174,7 +174,9 @@ def _kernel_options(g, k):
     n, a, fo = g.ns[k], g.ns[k].args, g.fr[k]
     fa = [g.fr[j] for j in a]
     if n.op == "atan2":
-        c = min(fa)
+        # one scale for both: the finer operand's where the coarser one is proven to fit there (exact), else
+        # the coarser's (the finer one rounds)
+        c = max(fa) if all(g.shift_proven(j, max(fa)) for j in a) else min(fa)
         spec = KERNELS["atan2"]
 
         def emit(v):
@@ -182,8 +184,7 @@ def _kernel_options(g, k):
             return _kernel_out(g, k, call, spec["out_frac"])[0]
         errors = {k: spec["error"] + _kernel_out(g, k, "", spec["out_frac"])[1]}
         for j in a:
-            # an operand rounded by e moves the angle by at most e / r; r is not bounded below, so the
-            # conversion is exact (c = the coarser operand's format: only the finer one shifts, rounding)
+            # an operand rounded by e moves the angle by e / r (its sensitivity carries the 1 / r)
             _charge(errors, j, g.convert(j, c, str)[1])
         return [Option("atan2", spec["cost"], errors, emit)]
     spec = KERNELS[n.op]

@@ -323,6 +323,10 @@ def runtime_files(p):
 
 def generate(law, robot):
     """{file name: text} of law's fixed-point controller (its .c and .h; the runtime is runtime_files)."""
-    p = plan(law.name, robot)
-    pre = prefix(law, FX)
+    return generate_plan(plan(law.name, robot))
+
+
+def generate_plan(p):
+    """{file name: text} of the .c and .h of a Plan."""
+    pre = prefix(p.law, FX)
     return {f"{pre}.h": header_text(p), f"{pre}.c": source_text(p)}

@@ -181,6 +181,9 @@ def node_interval(n, ns, iv, dom):
         x, y = ns[n.args[0]], ns[n.args[1]]
         if x.op == y.op == "le" and x.args == y.args[::-1]:
             r = (1.0, 2.0)  # a <= b or b <= a: a total order
+        elif _complementary(ns, x, y):
+            u, v = iv[x.args[1]], iv[y.args[1]]
+            r = (min(u[0], v[0]), max(u[1], v[1]))  # if_else(c, u, v): one of the two
         else:
             r = (a[0] + b[0], a[1] + b[1])
     elif op == "sub":
@@ -249,6 +252,14 @@ def node_interval(n, ns, iv, dom):
     else:
         raise ValueError(f"fixed point: op {op!r} is not supported")
     return (float(r[0]), float(r[1]))
+
+
+def _complementary(ns, x, y):
+    """x, y are if_else_zero(c, .) and if_else_zero(not c, .) (either way round): exactly one is not zero."""
+    if not x.op == y.op == "if_else_zero":
+        return False
+    cx, cy = x.args[0], y.args[0]
+    return (ns[cy].op == "not" and ns[cy].args[0] == cx) or (ns[cx].op == "not" and ns[cx].args[0] == cy)
 
 
 def _sq(a):
@@ -321,7 +332,23 @@ def sample_inputs(m, rng, dom):
             sp = rng.uniform(0, 2e-3, slow.sum()) * (rng.uniform(0, 1, slow.sum()) < 0.9)
             x[slow, 0], x[slow, 1] = sp * np.cos(ang), sp * np.sin(ang)
         out.append(x)
+    _slow_turns(out, dom, kind == 2, rng)
     return out
+
+
+def _slow_turns(inputs, dom, slow, rng):
+    """Half the slow samples get a planar acceleration scaled to a heading rate inside the task margin (uniform
+    up to HEADING_RATE_MAX): moving just above the hold speed is a task input too, and random accelerations would
+    put nearly every slow sample outside the margin."""
+    if "rho_ddot_d" not in dom.names:
+        return
+    rd, rdd = inputs[dom.names.index("rho_dot_d")], inputs[dom.names.index("rho_ddot_d")]
+    sp2 = rd[:, 0] ** 2 + rd[:, 1] ** 2
+    with np.errstate(all="ignore"):
+        rate = np.abs(rd[:, 0] * rdd[:, 1] - rd[:, 1] * rdd[:, 0]) / sp2
+    pick = slow & (rng.uniform(0, 1, len(slow)) < 0.5) & (rate > 0) & np.isfinite(rate)
+    scale = np.where(pick, rng.uniform(0, 1, len(slow)) * D.HEADING_RATE_MAX / np.where(pick, rate, 1.0), 1.0)
+    rdd[:, :2] *= np.minimum(scale, 1.0)[:, None]
 
 
 def task_mask(ns, val, inputs, dom):

@@ -295,20 +295,19 @@ RMC_FX_LEAF int32_t rmc_fx_sub32(int32_t a, int32_t b)
 }
 
 /* a + b, a - b saturated to +-INT32_MAX, counting: the wrapped sum overflowed exactly when it has the other sign than
- * both operands (the difference: than a and -b) */
+ * both operands (the difference: than a and -b), and then the true sum has a's sign; a wrapped INT32_MIN that did
+ * not overflow is the exact sum INT32_MIN (out of the symmetric range: -INT32_MAX) */
 RMC_FX_INLINE int32_t rmc_fx_add32s(int32_t a, int32_t b, uint32_t *sat)
 {
-    uint32_t r = (uint32_t)a + (uint32_t)b;
-    if ((((uint32_t)a ^ r) & ((uint32_t)b ^ r)) >> 31 || r == 0x80000000u) return rmc_fx_saturate((uint32_t)a >> 31, sat);
+    const uint32_t r = (uint32_t)a + (uint32_t)b, over = (((uint32_t)a ^ r) & ((uint32_t)b ^ r)) >> 31;
+    if (over || r == 0x80000000u) return rmc_fx_saturate(over ? (uint32_t)a >> 31 : 1u, sat);
     return rmc_fx_i32(r);
 }
 
 RMC_FX_INLINE int32_t rmc_fx_sub32s(int32_t a, int32_t b, uint32_t *sat)
 {
-    uint32_t r = (uint32_t)a - (uint32_t)b;
-    if ((((uint32_t)a ^ (uint32_t)b) & ((uint32_t)a ^ r)) >> 31 || r == 0x80000000u) {
-        return rmc_fx_saturate((uint32_t)a >> 31, sat);
-    }
+    const uint32_t r = (uint32_t)a - (uint32_t)b, over = (((uint32_t)a ^ (uint32_t)b) & ((uint32_t)a ^ r)) >> 31;
+    if (over || r == 0x80000000u) return rmc_fx_saturate(over ? (uint32_t)a >> 31 : 1u, sat);
     return rmc_fx_i32(r);
 }
 

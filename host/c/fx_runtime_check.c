@@ -89,6 +89,42 @@ int main(int argc, char **argv)
     }
     report("rmc_fx_add/sub", e, "LSB vs correctly rounded", n, 0);
 
+    /* 32-bit sums: checked ones against the exact saturated sum; unchecked ones where the sum is in range */
+    e = 0;
+    for (k = 0; k < n; ++k) {
+        int32_t a = any_i32(k), b = second_i32(k);
+        i128 sum = (i128)a + b, dif = (i128)a - b;
+        double d1 = fabs((double)(rmc_fx_add32s(a, b, &sat) - sat_ref(sum)));
+        double d2 = fabs((double)(rmc_fx_sub32s(a, b, &sat) - sat_ref(dif)));
+        if (sum >= -INT32_MAX && sum <= INT32_MAX && rmc_fx_add32(a, b) != sum) d1 = 1;
+        if (dif >= -INT32_MAX && dif <= INT32_MAX && rmc_fx_sub32(a, b) != dif) d2 = 1;
+        if (d1 > e) e = d1;
+        if (d2 > e) e = d2;
+    }
+    report("rmc_fx_add32/sub32", e, "LSB vs exact", n, 0);
+
+    /* unchecked left shift where the result is in range */
+    e = 0;
+    for (k = 0; k < n; ++k) {
+        int32_t a = any_i32(k);
+        unsigned d = (unsigned)(k % 31);
+        i128 ref = (i128)a * ((i128)1 << d);
+        if (ref >= -INT32_MAX && ref <= INT32_MAX && rmc_fx_shl(a, d) != ref) e = 1;
+    }
+    report("rmc_fx_shl", e, "LSB vs exact", n, 0);
+
+    /* 3-MULS product, shifts 32..62: error / (1 at s = 32, else 2^(32-s) + 1/2) */
+    e = 0;
+    for (k = 0; k < n; ++k) {
+        int32_t a = any_i32(k), b = second_i32(k);
+        unsigned s = 32u + (unsigned)(k % 31);
+        double exact = (double)((i128)a * b) / ldexp(1.0, (int)s);
+        double bound = s == 32u ? 1.0 : ldexp(1.0, 32 - (int)s) + 0.5;
+        double d = fabs((double)rmc_fx_mul3(a, b, s) - exact) / bound;
+        if (d > e) e = d;
+    }
+    report("rmc_fx_mul3", e, "of its stated bound", n, 1.0);
+
     /* cvt */
     e = 0;
     for (k = 0; k < n; ++k) {

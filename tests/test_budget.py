@@ -1,0 +1,159 @@
+"""The fixed-point error budget (codegen/budget.py, codegen/arith.py): its sensitivities against CasADi's
+Jacobian, its predicted bounds against the C on fresh samples, and what the arithmetic tiers may and may not do."""
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from conftest import JR2, PRESETS
+from rmc.codegen import arith, budget, controller, fixed, ranges
+from rmc.codegen.controller import Controller
+from rmc.host import budgetcheck, ccontroller
+from rmc.model import resolve as los
+from rmc.model import trajectories as T
+from rmc.model.contract import STATUS
+from rmc.model.ops import CasadiOps, wrap
+
+FX_LAWS = list(fixed.fixed_laws())
+
+CA_OPS = {
+    "assign": lambda a: a, "neg": lambda a: -a, "sq": lambda a: a * a, "twice": lambda a: 2 * a, "sqrt": ca.sqrt,
+    "sin": ca.sin, "cos": ca.cos, "asin": ca.asin, "acos": ca.acos, "fabs": ca.fabs, "ceil": ca.ceil,
+    "wrap": lambda a: wrap(CasadiOps, a), "not": lambda a: ca.logic_not(a), "add": lambda a, b: a + b,
+    "sub": lambda a, b: a - b, "mul": lambda a, b: a * b, "div": lambda a, b: a / b, "atan2": ca.atan2,
+    "fmin": ca.fmin, "fmax": ca.fmax, "lt": lambda a, b: a < b, "le": lambda a, b: a <= b,
+    "eq": lambda a, b: a == b, "ne": lambda a, b: a != b, "and": ca.logic_and, "or": ca.logic_or,
+    "if_else_zero": lambda c, a: ca.if_else(c, a, 0),
+}
+
+
+def casadi_jacobian(p, rows):
+    """d row / d perturbation of every node, from the graph rebuilt in CasADi with a perturbation per node."""
+    ns, dom = p.nodes, p.dom
+    syms = [ca.SX.sym(name, len(iv)) for name, iv in zip(dom.names, dom.intervals)]
+    P = ca.SX.sym("p", len(ns))
+    val = [None] * len(ns)
+    for k, n in enumerate(ns):
+        if n.op == "input":
+            val[k] = syms[n.input[0]][n.input[1]] + P[k]
+        elif n.op == "const":
+            val[k] = ca.SX(n.value)
+        elif n.op == "output":
+            val[k] = val[n.args[0]]
+        else:
+            x = CA_OPS[n.op](*(val[j] for j in n.args))
+            val[k] = x if n.op in ranges.BOOL_OPS else x + P[k]
+    J = ca.jacobian(ca.vertcat(*[val[k] for k in rows]), P)
+    return ca.Function("J", syms + [P], [ca.densify(J)])
+
+
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_reverse_mode_sensitivities_equal_casadi_jacobian(law):
+    p = fixed.plan(law, JR2)
+    rows = [r.node for r in p.budget.rows if r.kind == "out"][::3]
+    A, values = budget.sensitivities(p.nodes, p.dom, rows, n_samples=40, seed=3)
+    J = casadi_jacobian(p, rows)
+    inputs = {k: n.input for k, n in enumerate(p.nodes) if n.op == "input"}
+    # the CasADi graph perturbs every node but constants, outputs and comparisons (exact: no rounding to carry)
+    perturbed = np.array([n.op not in ("const", "output") and n.op not in ranges.BOOL_OPS for n in p.nodes])
+    for s in range(0, 40, 7):
+        args = [np.zeros(len(iv)) for iv in p.dom.intervals]
+        for k, (i, e) in inputs.items():
+            args[i][e] = values[k][s]
+        want = np.abs(np.asarray(J(*args, np.zeros(len(p.nodes)))))
+        have = A[:, :, s]
+        keep = np.isfinite(want) & perturbed[None, :]
+        assert np.allclose(have[keep], want[keep], rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_no_output_error_exceeds_its_predicted_bound_on_fresh_samples(law):
+    """10,000 in-domain samples from a seed neither the range analysis nor the budget used: every eta_d, xi and
+    next-state element within its predicted bound (limited commands within the limiter's propagated bound); a
+    status that differs from the reference's only where a comparison's operands were within their predicted
+    errors of each other."""
+    checks, compared, (flips, unexplained) = budgetcheck.check(law, JR2, 10000)
+    assert compared >= 9900
+    assert unexplained == 0 and flips <= 20
+    over = [c for c in checks if not c.within]
+    assert not over, over
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", [r for r in PRESETS if r != "jr2"])
+def test_presets_keep_their_predicted_bounds(robot):
+    from rmc.model import robot as robots
+    checks, compared, (flips, unexplained) = budgetcheck.check("resolved_fd", robots.load(robot), 10000)
+    assert compared >= 9900 and unexplained == 0
+    assert all(c.within for c in checks), [c for c in checks if not c.within]
+
+
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_allocation_meets_every_target_it_can(law):
+    """Every row whose budget (or floor plus budget, where the floor is over it) is reachable is met; a looser
+    budget never costs more."""
+    p = fixed.plan(law, JR2)
+    b = p.budget
+    for r, pred, floor in zip(b.rows, b.predicted, b.floor):
+        target = r.budget if floor <= r.budget else floor + r.budget
+        assert pred <= target * (1 + 1e-9) or pred <= floor * (1 + 1e-6), (r, pred, floor)
+    g = arith.Graph(p.nodes, p.ranges)
+    rows = [dataclasses.replace(r, budget=r.budget * 10) for r in b.rows]
+    A, _ = budget.sensitivities(p.nodes, p.dom, [r.node for r in rows])
+    opts, pick, _, _ = budget.allocate(g, rows, A, p.out_frac)
+    assert sum(os[i].cost for os, i in zip(opts, pick) if os) <= b.cost
+
+
+def test_unchecked_forms_only_where_proven():
+    """An unchecked sum where the node's proven interval fits its format; an unchecked shift where the operand's
+    does; the 3-MULS product only at shifts where its result cannot leave int32."""
+    for law in FX_LAWS:
+        p = fixed.plan(law, JR2)
+        g = arith.Graph(p.nodes, p.ranges)
+        for k, o in enumerate(p.chosen):
+            if o is None or o.emit is None:  # sin/cos: one rmc_fx_sincos call per angle
+                continue
+            expr = o.emit(fixed._namer(p.nodes, g.fr))
+            if o.tier == "add32":
+                assert g.fits(k, g.fr[k]) and "32s" not in expr, (k, expr)
+            if o.tier == "mul3":
+                n = p.nodes[k]
+                a = (n.args[0], n.args[0]) if n.op == "sq" else n.args
+                s = g.fr[a[0]] + g.fr[a[1]] - g.fr[k]
+                assert s >= 32 or (s >= 32 - arith.MUL3_MAX_SHIFT and g.fits(k, g.fr[k])), (k, s)
+
+
+def _with_clamps_at_q31(p):
+    """The plan with every clamp to [-1, 1] (fmin/fmax against a constant, the acos arguments) at Q31."""
+    rs = list(p.ranges)
+    for k, n in enumerate(p.nodes):
+        if n.op in ("fmin", "fmax") and any(p.nodes[j].op == "const" for j in n.args) and \
+                -1 <= rs[k].lo and rs[k].hi <= 1:
+            rs[k] = dataclasses.replace(rs[k], frac=31)
+    b, chosen = budget.plan_budget(p.law, p.robot, p.dom, p.nodes, rs, p.out_frac)
+    return dataclasses.replace(p, ranges=rs, budget=b, chosen=chosen)
+
+
+def test_clamp_against_one_at_q31_does_not_saturate():
+    """A clamp's constant 1 at Q31 is the largest int32 (1 - 2^-31), not a saturating conversion of 1 at Q30:
+    with the clamps moved to Q31 a normal step reports no saturation."""
+    p = _with_clamps_at_q31(fixed.plan("resolved_fd", JR2))
+    assert any(p.ranges[k].frac == 31 for k, n in enumerate(p.nodes) if n.op in ("fmin", "fmax"))
+    files = fixed.generate_plan(p)
+    files.update(fixed.runtime_files(p))
+    ctrl = Controller(p.law, fixed.FX, JR2, files, p.formats())
+    c = ccontroller.CController(ctrl)
+    for t in (0.5, 1.0, 2.0):
+        rho, rd, rdd = T.SHAPES["circle"].sample(t)
+        status = c.step(los.resolve(JR2, rho, rd, rdd)[0], rho, rd, rdd)[3]
+        assert not status & STATUS["SATURATED"], status
+
+
+def test_generated_step_does_what_the_plan_says():
+    """The tiers the budget chose are the ones the C calls."""
+    p = fixed.plan("resolved_fd", JR2)
+    src = controller.generate("resolved_fd", "fx", JR2).files["rmc_resolved_fd_fx.c"]
+    counts = {t: sum(1 for o in p.chosen if o is not None and o.tier == t) for t in ("mul3", "mul64")}
+    assert src.count("rmc_fx_mul3(") == counts["mul3"]
+    assert src.count("rmc_fx_mul(") == counts["mul64"]
