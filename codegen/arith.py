@@ -146,20 +146,46 @@ def _product_options(g, k):
     return opts
 
 
+def _exact_compare(g, a, b, sym, v):
+    """(C expression comparing nodes a and b exactly, its tier): in 32 bits at the finer format where both are
+    proven to fit there, else aligned in 64 bits."""
+    fa, fb = g.fr[a], g.fr[b]
+    c = max(fa, fb)
+    if all(g.shift_proven(j, c) and g.convert(j, c, str)[1] == 0.0 for j in (a, b)):
+        return f"{g.convert(a, c, v)[0]} {sym} {g.convert(b, c, v)[0]}", "cmp32"
+    c = min(max(fa, fb), min(fa, fb) + 31)
+    return f"rmc_fx_align({v(a)}, {c - fa}) {sym} rmc_fx_align({v(b)}, {c - fb})", "cmp64"
+
+
 def _compare_options(g, k):
     n, a = g.ns[k], g.ns[k].args
-    fa = [g.fr[j] for j in a]
     sym = {"lt": "<", "le": "<=", "eq": "==", "ne": "!="}[n.op]
-    c = max(fa)
-    if all(g.shift_proven(j, c) and g.convert(j, c, str)[1] == 0.0 for j in a):
-        def emit32(v):
-            return f"(int32_t)({g.convert(a[0], c, v)[0]} {sym} {g.convert(a[1], c, v)[0]})"
-        return [Option("cmp32", COST["cmp32"], {}, emit32)]
-    c = min(max(fa), min(fa) + 31)
+    tier = _exact_compare(g, a[0], a[1], sym, str)[1]
+    return [Option(tier, COST[tier], {}, lambda v: f"(int32_t)({_exact_compare(g, a[0], a[1], sym, v)[0]})")]
 
-    def emit64(v):
-        return f"(int32_t)(rmc_fx_align({v(a[0])}, {c - fa[0]}) {sym} rmc_fx_align({v(a[1])}, {c - fa[1]}))"
-    return [Option("cmp64", COST["cmp64"], {}, emit64)]
+
+def _selected(g, k, j, v):
+    """Operand j put at node k's format, where it is the one selected (fmin, fmax): then its value lies in the
+    node's interval, so a left shift is unchecked where the node fits its format."""
+    fo = g.fr[k]
+    if g.ns[j].op == "const" or fo <= g.fr[j] or not g.fits(k, fo):
+        return g.convert(j, fo, v)[0]
+    return f"rmc_fx_shl({v(j)}, {fo - g.fr[j]}u)"
+
+
+def _minmax_options(g, k):
+    """fmin(a, b) = a if a <= b else b (fmax: >=), the comparison exact, then only the selected operand converted
+    (the other may not fit the result's format: a clamp's wide argument)."""
+    n, (a, b), fo = g.ns[k], g.ns[k].args, g.fr[k]
+    sym = "<=" if n.op == "fmin" else ">="
+    tier = _exact_compare(g, a, b, sym, str)[1]
+    errors = {}
+    for j in (a, b):
+        _charge(errors, j, g.convert(j, fo, str)[1])
+
+    def emit(v):
+        return f"({_exact_compare(g, a, b, sym, v)[0]}) ? {_selected(g, k, a, v)} : {_selected(g, k, b, v)}"
+    return [Option(n.op, COST[tier] + 2, errors, emit)]
 
 
 def _kernel_out(g, k, call, f_kernel):
@@ -247,11 +273,7 @@ def options(g, k):
             return [Option("ceil", 10, {}, lambda v: _cvt_expr(f"rmc_fx_ceil_int({v(a[0])}, {fa}u)", fo))]
         return [Option("ceil", 3, {}, lambda v: g.convert(a[0], fo, v)[0])]
     if op in ("fmin", "fmax"):
-        errors = {}
-        for j in a:
-            _charge(errors, j, g.convert(j, fo, str)[1])
-        return [Option(op, 6, errors, lambda v: f"rmc_fx_{op[1:]}({g.convert(a[0], fo, v)[0]}, "
-                                                 f"{g.convert(a[1], fo, v)[0]})")]
+        return _minmax_options(g, k)
     if op == "not":
         return [Option(op, 2, {}, lambda v: f"(int32_t)({v(a[0])} == 0)")]
     if op in ("and", "or"):

@@ -25,6 +25,7 @@ from . import arith, ranges
 
 BUDGETS = {"base": 2e-5, "heading": 2e-5, "joint": 2e-5, "xi": 2e-4}  # m, rad, rad, m/s or rad/s
 SENSITIVITY_MARGIN = 2.0
+FLOOR_FACTOR = 1.5
 COMPARE_GAP = 0.25
 COMPARE_LSBS = 2
 N_SAMPLES = 2000
@@ -53,6 +54,23 @@ class Budget:
     cost: float         # ARMv6-M cycles of the chosen Options (the model of codegen/arith.py)
     samples: int        # task samples the sensitivities come from
 
+    def summary(self):
+        """Per output group (eta_d base, heading and joints; xi; each next-state field): the largest budget,
+        predicted bound, floor and interface term of its elements (SI), and whether every element meets its
+        budget. What is proven and what sampled: see METHOD."""
+        out = {}
+        for r, p, f, i in zip(self.rows, self.predicted, self.floor, self.interface):
+            if r.kind == "compare" or not math.isfinite(r.budget):
+                continue
+            name = group(r)
+            g = out.setdefault(name, {"budget": 0.0, "predicted": 0.0, "floor": 0.0, "interface": 0.0, "met": True})
+            g["budget"] = max(g["budget"], r.budget)
+            g["predicted"] = max(g["predicted"], p)
+            g["floor"] = max(g["floor"], f)
+            g["interface"] = max(g["interface"], i)
+            g["met"] = g["met"] and p <= r.budget
+        return out
+
     def field_bounds(self, interface=True):
         """field -> the largest predicted bound of its elements (outputs and next state), with the interface term
         (against a reference at real-valued inputs) or without (at the inputs the integers represent)."""
@@ -61,6 +79,19 @@ class Budget:
             if r.kind != "compare":
                 out[r.field] = max(out.get(r.field, 0.0), p + (i if interface else 0.0))
         return out
+
+
+METHOD = (f"first order: predicted = {SENSITIVITY_MARGIN:g} x the largest over the task samples of "
+          "sum(|d output / d node| x the node's error bound); the error bounds are proven for every input (formats, "
+          "the runtime's stated accuracies), the sensitivities sampled (task samples of the range analysis, another "
+          "seed); 'interface' is what the inputs' own quantization adds against a reference at real-valued inputs")
+
+
+def group(row):
+    """The name a row is reported under: eta_d's base, heading and joint elements apart, else the field."""
+    if row.field == "eta_d":
+        return "eta_d " + ("base" if row.element < 2 else "heading" if row.element == 2 else "joints")
+    return row.field if row.kind == "out" else f"next {row.field}"
 
 
 # ---------------------------------------------------------------- sensitivities
@@ -241,14 +272,14 @@ def allocate(g, rows, A, out_frac):
     """(Options per node, the picked index per node, predicted per row, floor per row): module docstring step 3.
     A row's prediction is its largest per-sample bound (errors of every sign aligned at each sample); its floor is
     the prediction with every node at its most accurate Option. Where the floor is over the budget, the target is
-    the floor plus the budget (the tiers may add the budget to what kernels and formats cannot avoid)."""
+    FLOOR_FACTOR times the floor (the tiers may add half as much again to what kernels and formats cannot avoid)."""
     opts = _choices(g)
     pick = [0] * len(opts)
     base = _own_rounding(g, rows, out_frac)[:, None]
     zeros = np.zeros((len(rows), A.shape[2]))
     floor = (base + sum((_effect(A, os[-1].errors) for os in opts if os), zeros)).max(axis=1)
     budget = np.array([r.budget for r in rows])
-    target = np.where(floor > budget, floor + budget, budget)
+    target = np.maximum(budget, FLOOR_FACTOR * floor)
     P = base + sum((_effect(A, os[0].errors) for os in opts if os), zeros)
     stuck = np.zeros(len(rows), dtype=bool)
     while True:

@@ -19,14 +19,13 @@ from dataclasses import dataclass
 from functools import lru_cache
 import math
 
-from rmc.model import contract
+from rmc.model import contract, laws
 
 GUARD_BITS = 1
 SINGULAR_MARGIN = 0.05   # |sin q5|, |sin q3| kept by the sampled task domain (joint-rate gain <= 20)
-HEADING_RATE_MAX = 20.0  # rad/s: line-of-sight heading rate kept by the sampled task domain wherever the planar
-#                          speed is at least 0.99 x the hold threshold (fixed-point rounding may flip the hold test)
-HISTORY_RATE_ANGLE = 60.0  # rad/s: angle rate of eta_d kept where the history is used (3 x HEADING_RATE_MAX)
-HISTORY_SLACK = 1.1        # the history margins are 10 % above the fastest motion inside the task margins
+# the heading rate (kept wherever the planar speed is at least 0.99 x the hold threshold: fixed-point rounding may
+# flip the hold test) and the history margins are the model's: the difference feedforward clamps to them
+HEADING_RATE_MAX = laws.HEADING_RATE_MAX
 
 
 def frac_bits(intervals, kind="real"):
@@ -62,9 +61,7 @@ class Domain:
 
     def history_step(self):
         """Per eta_d component: the largest step between two control periods inside the history margins."""
-        rate = self.law.rate
-        pos = HISTORY_SLACK * (self.robot.top_speed + self.robot.r_min * HEADING_RATE_MAX) / rate
-        return (pos,) * 2 + (HISTORY_SLACK * HISTORY_RATE_ANGLE / rate,) * 7
+        return laws.history_limits(self.robot, self.law.rate)
 
 
 @lru_cache(maxsize=None)

@@ -34,6 +34,7 @@ from .graph import Node
 CAP_BITS = 8          # interval bound used if within 2^8 of the sampled bound
 GUARD_PROVEN = 1      # one bit above an interval bound: rounding at the interval's edge
 GUARD_SAMPLED = 3     # eight times the largest sampled magnitude
+INTEGER_OPS = {"mul", "add", "sub", "neg", "twice", "assign", "if_else_zero"}
 F_MAX, F_MIN = 62, -31
 NOISE_MARGIN = 16     # sampled bounds are at least 16x the node's first-order rounding-noise estimate
 RECIP_SPAN_BITS = 8   # share a reciprocal only for denominators within a factor 2^8
@@ -447,6 +448,8 @@ def analyse(ns, dom, n_samples=40000, seed=5):
     feedforward term keeps a format for the task's values."""
     iv = []
     sampled, nonfinite, kept = sampled_bounds(ns, dom, n_samples, seed)
+    integer = [n.op in BOOL_OPS or (n.op == "const" and float(n.value).is_integer()) or
+               (n.op == "input" and dom.fracs[n.input[0]] == 0) for n in ns]  # values are integers
     res, eps = [], []
     for k, n in enumerate(ns):
         if res:
@@ -493,6 +496,13 @@ def analyse(ns, dom, n_samples=40000, seed=5):
             f = min(f, 29)  # pi at 2^-29 fits an int32
         elif n.op == "ceil":
             f = min(f, 29)  # an integer: a rounding of its argument may still give +-1 (or +-2) when the exact is 0
+        if n.op in INTEGER_OPS and all(integer[j] for j in n.args):
+            integer[k] = True
+        f_iv = frac_for(ia, GUARD_PROVEN) if math.isfinite(ia) else None
+        if not proven and f_iv is not None and (f_iv >= f or (integer[k] and f_iv >= 0)):
+            # the interval costs no bit here (the format is capped by the operands), or the node's values are
+            # integers (flags): take the interval
+            proven, bound, f = True, ia, min(f, frac_for(ia, GUARD_PROVEN))
         if not proven:
             top = (2 ** 31 - 1) * 2.0 ** -f
             iv[k] = lo, hi = max(lo, -top), min(hi, top)

@@ -67,7 +67,21 @@ def _fixed_point(ctrl):
             "", "```c", f"in.eta[0] = (int32_t)lround(x_v * (1 << {P}_ETA_FRAC_BITS));   /* SI to integer */",
             f"double u = out.xi[0] / (double)(1L << {P}_XI_FRAC_BITS);         /* integer to SI */", "```", "",
             "(Round to nearest; the firmware itself needs no floating point: scale with shifts.) The branch signs are "
-            "plain `int8_t` +1 or -1."]
+            "plain `int8_t` +1 or -1.", ""] + _accuracy(ctrl)
+
+
+def _accuracy(ctrl):
+    from . import budget, fixed
+    b = fixed.plan(ctrl.law.name, ctrl.robot).budget
+    out = ["### Accuracy (error budget)", "",
+           "How far each output may be from the exact law at the inputs the integers represent:", "",
+           "| output | budget | predicted bound | floor | + interface | met |", "|---|---:|---:|---:|---:|---|"]
+    for name, g in b.summary().items():
+        out.append(f"| `{name}` | {g['budget']:.2g} | {g['predicted']:.2g} | {g['floor']:.2g} | {g['interface']:.2g} | "
+                   f"{'yes' if g['met'] else 'no'} |")
+    return out + ["", f"SI units (m, rad, m/s, rad/s). Predicted bound: {budget.METHOD}; {b.samples} samples. "
+                  "Floor: the bound with every node at its most accurate arithmetic; where it is over the budget the "
+                  f"generator aims at {budget.FLOOR_FACTOR:g} x the floor."]
 
 
 def _status(ctrl):

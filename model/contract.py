@@ -198,6 +198,7 @@ HISTORY_STATE = (
     Field("eta_d_prev", 9, units=ETA.units, comment="eta_d of the last step (difference feedforward)",
           angles=tuple(range(2, 9)), domain=lambda r: _sym(history_pos(r), 2) + _sym(HISTORY_ANGLE, 7)),
     Field("d_prev", 9, units=ETA.units, comment="the last step's wrapped difference of eta_d",
+          angles=tuple(range(2, 9)),
           domain=lambda r: _sym(2 * history_pos(r), 2) + _sym(DIFF_ANGLE, 7)),
     Field("ff_count", kind="count", units=("",), comment="steps of history held: 0, 1 or 2 (0 after init or a "
           "safe command)", domain=lambda r: ((0.0, 2.0),)),

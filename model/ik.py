@@ -60,7 +60,11 @@ def solve(ops, p, R, s_shoulder, s_wrist, s_elbow, q6_seed, robot):
     R46 = [[c5 * c6, -c5 * s6, -s5], [s5 * c6, -s5 * s6, c5], [-s6, -c6, 0.0]]
     p46 = [-d6 * s5, d6 * c5, d5]
     R06_R64 = _matmul(R, _transpose(R46))
-    p04 = [p[i] - sum(R06_R64[i][k] * p46[k] for k in range(3)) for i in range(3)]
+    # R04's second column is (s1, -c1, 0) on every UR-type arm (joints 2-4 turn about parallel axes, their z
+    # normal to z1): the products it would take, and its z component (0 in exact arithmetic), are not computed
+    r04_y = [s1, -c1, 0.0]
+    p04 = [p[i] - (R06_R64[i][0] * p46[0] + R06_R64[i][2] * p46[2]) - r04_y[i] * p46[1] for i in range(2)]
+    p04.append(p[2] - (R06_R64[2][0] * p46[0] + R06_R64[2][2] * p46[2]))
     p04[2] = p04[2] - d1
     # R01^T for Rz(q1) Rx(+pi/2): rows (c1, s1, 0), (0, 0, 1), (s1, -c1, 0)
     x14 = c1 * p04[0] + s1 * p04[1]

@@ -12,7 +12,8 @@ Feedforward eta_dot_d of the resolved law, two formulations of the same derivati
   eta_dot_d(t_k) ~ rate (1.5 D_k - 0.5 D_(k-1)), D_k = wrap(eta_d(t_k) - eta_d(t_(k-1))), error O(h^2). The step
   then costs the resolution only (the point of the paper on a small MCU). It needs the control rate at generation
   time and two values of state; the first step after a start or a safe command has no history (feedforward 0),
-  the second uses the first-order difference.
+  the second uses the first-order difference. Each difference enters clamped to the largest step of a tracking
+  task (`history_limits`), so a jump of the target does not give a spike.
 
 Safe command: when the target is unreachable (resolved law) the step returns xi = 0 and kappa = 0 (stop).
 Command limit (every law): a command with some |kappa_i| above the robot's actuator limit is scaled down as a whole,
@@ -62,13 +63,33 @@ def wrap_angles(ops, e):
     return [e[0], e[1]] + [wrap(ops, e[i]) for i in range(2, 9)]
 
 
-def difference_feedforward(ops, eta_d, eta_d_prev, d_prev, ff_count, rate):
-    """(eta_dot_d, D_k): the backward-difference feedforward from the stored history (ff_count steps of it)."""
+# The fastest motion of eta_d a tracking task makes (the task margins the fixed-point range analysis samples):
+# a heading rate up to HEADING_RATE_MAX, angles up to HISTORY_RATE_ANGLE, with HISTORY_SLACK.
+HEADING_RATE_MAX = 20.0    # rad/s: line-of-sight heading rate
+HISTORY_RATE_ANGLE = 60.0  # rad/s: any angle of eta_d (3 x HEADING_RATE_MAX)
+HISTORY_SLACK = 1.1        # 10 % above
+
+
+def history_limits(robot, rate):
+    """Per eta_d component: the largest step between two control periods of a tracking task, (top speed + R_min
+    HEADING_RATE_MAX) / rate for the base position, HISTORY_RATE_ANGLE / rate for the angles (with HISTORY_SLACK)."""
+    pos = HISTORY_SLACK * (robot.top_speed + robot.r_min * HEADING_RATE_MAX) / rate
+    return (pos,) * 2 + (HISTORY_SLACK * HISTORY_RATE_ANGLE / rate,) * 7
+
+
+def _clamp(ops, x, lim):
+    return ops.fmin(ops.fmax(x, -lim), lim)
+
+
+def difference_feedforward(ops, eta_d, eta_d_prev, d_prev, ff_count, rate, limits):
+    """(eta_dot_d, D_k): the backward-difference feedforward from the stored history (ff_count steps of it). Each
+    difference enters clamped to its history limit (a jump of the target, e.g. a new trajectory, gives the
+    feedforward of the fastest tracking motion, not a spike); D_k is stored as it is."""
     d = wrap_angles(ops, [eta_d[i] - eta_d_prev[i] for i in range(9)])
     two, one = ff_count > 1.5, ff_count > 0.5
     c1 = ops.if_else(two, 1.5 * rate, ops.if_else(one, rate, 0.0))  # weights times the rate, as constants
     c0 = ops.if_else(two, 0.5 * rate, 0.0)
-    return [c1 * d[i] - c0 * d_prev[i] for i in range(9)], d
+    return [c1 * _clamp(ops, d[i], limits[i]) - c0 * _clamp(ops, d_prev[i], limits[i]) for i in range(9)], d
 
 
 @lru_cache(maxsize=None)
@@ -96,7 +117,8 @@ def resolved_step_function(robot, feedforward="exact", rate=DEFAULT_RATE):
         eta_dot_d = ca.jtimes(eta_d, ca.vertcat(rho, rho_dot), ca.vertcat(rho_dot, rho_ddot))
     else:
         prev, d_prev, count = ca.SX.sym("eta_d_prev", 9), ca.SX.sym("d_prev", 9), ca.SX.sym("ff_count")
-        ff, d = difference_feedforward(CasadiOps, [eta_d[i] for i in range(9)], prev, d_prev, count, float(rate))
+        ff, d = difference_feedforward(CasadiOps, [eta_d[i] for i in range(9)], prev, d_prev, count, float(rate),
+                                       history_limits(robot, float(rate)))
         eta_dot_d = ca.vertcat(*ff)
         ins += [prev, d_prev, count]
         in_names += ["eta_d_prev", "d_prev", "ff_count"]

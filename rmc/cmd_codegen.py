@@ -29,7 +29,10 @@ def cmd_codegen(args):
     result = {"robot": robot.name, "law": ctrl.law.name, "variant": ctrl.variant.name, "prefix": ctrl.prefix,
               "files": [str(p) for p in paths]}
     if ctrl.formats:
+        from rmc.codegen import budget, fixed
         result["frac_bits"] = ctrl.formats
+        b = fixed.plan(ctrl.law.name, robot).budget
+        result["error_budget"] = {"method": budget.METHOD, "samples": b.samples, "outputs": b.summary()}
     emit(args, result, text="\n".join(str(p) for p in paths))
 
 

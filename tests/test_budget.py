@@ -91,12 +91,12 @@ def test_presets_keep_their_predicted_bounds(robot):
 
 @pytest.mark.parametrize("law", FX_LAWS)
 def test_allocation_meets_every_target_it_can(law):
-    """Every row whose budget (or floor plus budget, where the floor is over it) is reachable is met; a looser
-    budget never costs more."""
+    """Every row meets its target (its budget, or FLOOR_FACTOR times the floor where the floor is over it) or is at
+    its floor; a looser budget never costs more."""
     p = fixed.plan(law, JR2)
     b = p.budget
     for r, pred, floor in zip(b.rows, b.predicted, b.floor):
-        target = r.budget if floor <= r.budget else floor + r.budget
+        target = max(r.budget, budget.FLOOR_FACTOR * floor)
         assert pred <= target * (1 + 1e-9) or pred <= floor * (1 + 1e-6), (r, pred, floor)
     g = arith.Graph(p.nodes, p.ranges)
     rows = [dataclasses.replace(r, budget=r.budget * 10) for r in b.rows]

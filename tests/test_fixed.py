@@ -185,13 +185,13 @@ def test_interval_arithmetic_is_sound_on_samples(law):
         assert np.all(v >= lo - 1e-9 * (1 + abs(lo))) and np.all(v <= hi + 1e-9 * (1 + abs(hi))), (k, ns[k].op)
 
 
-@pytest.mark.parametrize("law, least_proven", [("resolved", 0.80), (FD, 0.95)])
+@pytest.mark.parametrize("law, least_proven", [("resolved", 0.80), (FD, 1.0)])
 def test_formats_fit_their_bounds_and_many_are_proven(law, least_proven):
     """least_proven: the share of arithmetic nodes with interval-proven bounds."""
     p = plan(law)
     assert p.kept > 10000
     arith = [r for r, n in zip(p.ranges, p.nodes) if n.op not in ("const", "input", "output")]
-    assert sum(r.proven for r in arith) > least_proven * len(arith)
+    assert sum(r.proven for r in arith) >= least_proven * len(arith)
     for r, n in zip(p.ranges, p.nodes):
         if n.op not in ranges.BOOL_OPS and n.op != "output":
             assert r.bound * 2.0 ** r.frac < 2 ** 31, n
@@ -222,10 +222,20 @@ def test_no_saturation_on_fresh_task_samples_and_peaks_within_formats(law, least
             assert peak / 2.0 ** r.frac <= r.bound * 1.01 + 2.0 ** -r.frac * 64, (k, p.nodes[k].op)
 
 
-@pytest.mark.parametrize("law", FX_LAWS)
-def test_proven_bounds_hold_where_the_feedforward_saturates(law):
+def test_every_resolved_fd_node_is_proven_and_nothing_saturates_in_the_domain():
+    """The difference feedforward has no unbounded terms: every node's bound comes from interval arithmetic over
+    the declared domain, so no in-domain input saturates (here 1500 outside the task margins)."""
+    p, d = plan(FD), dom(FD)
+    assert all(r.proven for r in p.ranges)
+    c = fx(FD)
+    inputs = ranges.sample_inputs(1500, np.random.default_rng(99), d)
+    assert not any(step_sample(c, d, inputs, i)[3] & SAT for i in range(1500))
+
+
+def test_proven_bounds_hold_where_the_feedforward_saturates():
     """The intervals after a sampled node start from its saturation range: on in-domain samples outside the task
-    margins (the feedforward saturates) every proven node still stays in its bound."""
+    margins (the exact feedforward saturates) every proven node still stays in its bound."""
+    law = "resolved"
     p, d = plan(law), dom(law)
     c = fx(law, instrument=True)
     c.instrument_reset()
@@ -252,13 +262,13 @@ def _circle_step(t=1.0):
     return los.resolve(JR2, rho, rd, rdd)[0], rho, rd, rdd
 
 
-def test_history_jump_saturates_only_when_the_history_is_used():
-    """resolved_fd outside the history margins: eta_d_prev 30 m away. With ff_count 2 the difference times 300/s
-    saturates and says so; with ff_count 0 (no history: after init or a safe command) it is not used, and the
-    command equals the reference's."""
+def test_history_jump_gives_the_clamped_feedforward():
+    """resolved_fd outside the history margins: eta_d_prev 30 m away. With ff_count 2 each difference enters the
+    feedforward clamped to the largest step of a tracking task, as in the reference: no saturation, the command
+    equals the reference's; with ff_count 0 (no history: after init or a safe command) it is not used."""
     eta, rho, rd, rdd = _circle_step()
     eta = eta + 0.02
-    for count, saturates in ((2, True), (0, False)):
+    for count in (2, 0):
         c = fx(FD, instrument=True)
         ref = contract.reference(FD, JR2)
         c.instrument_reset()
@@ -269,10 +279,8 @@ def test_history_jump_saturates_only_when_the_history_is_used():
         xi, kappa, _, status = c.step(eta, rho, rd, rdd)
         xr = ref.step(eta, rho, rd, rdd)[0]
         counts = sum(c.node_saturations(k) for k in range(len(plan(FD).nodes)))
-        assert bool(status & SAT) == saturates == (counts > 0)
-        assert np.all(np.abs(xi) < 2.0 ** (31 - c.ctrl.formats["xi"]))
-        if not saturates:
-            assert np.abs(xi - xr).max() < c.ctrl.tolerance()["xi"].atol
+        assert not status & SAT and counts == 0
+        assert np.abs(xi - xr).max() < c.ctrl.tolerance()["xi"].atol
         assert c.get_state("ff_count") == ref.ff_count == min(count + 1, 2)
         assert np.abs(history(c)[0] - ref.eta_d_prev).max() < 1e-6
 
