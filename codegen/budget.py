@@ -158,8 +158,9 @@ def _backprop(ns, val, seeds):
     return adj
 
 
-def sensitivities(ns, dom, seeds, n_samples=N_SAMPLES, seed=SEED):
-    """(A[row, node, sample] = |d row / d node| at each task sample (float32), the samples' node values)."""
+def sensitivities(ns, dom, seeds, n_samples=N_SAMPLES, seed=SEED, signed=False):
+    """(A[row, node, sample] = |d row / d node| at each task sample (float32; with its sign if signed), the
+    samples' node values)."""
     rng = np.random.RandomState(seed)
     blocks, kept, count = [], [], 0
     while count < n_samples:
@@ -174,7 +175,7 @@ def sensitivities(ns, dom, seeds, n_samples=N_SAMPLES, seed=SEED):
         A = np.zeros((len(seeds), len(ns), m), dtype=np.float32)
         for k, a in enumerate(_backprop(ns, val, seeds)):
             if a is not None:
-                A[:, k, :] = np.nan_to_num(np.abs(a), nan=0.0, posinf=0.0)
+                A[:, k, :] = np.nan_to_num(a if signed else np.abs(a), nan=0.0, posinf=0.0, neginf=0.0)
         blocks.append(A)
         kept.append(val)
         count += m
@@ -199,22 +200,25 @@ def _output_rows(law, f, ns):
     return rows, nexts
 
 
-def _next_budgets(ns, dom, rows, nexts, S):
-    """Each stored element's share of half of xi's budget, through the next step's sensitivity to it
-    (S[row, node]: the largest sensitivity over the samples)."""
-    xi = [i for i, r in enumerate(rows) if r.field == "xi"]
+def _next_budgets(ns, dom, rows, nexts, n_samples, seed):
+    """Each stored value's share of half of xi's budget, through the next step's sensitivity to it. Stored
+    elements written from the same node (the held heading and eta_d's heading) carry the same error: their
+    sensitivities add with their signs at each sample before the largest magnitude is taken."""
+    xi = [r.node for r in rows if r.field == "xi"]
+    G, _ = sensitivities(ns, dom, xi, n_samples, seed, signed=True)
+    groups = {}
+    for r in nexts:
+        groups.setdefault(ns[r.node].args[0], []).append(r)
+    inputs = {(dom.names[n.input[0]], n.input[1]): k for k, n in enumerate(ns) if n.op == "input"}
+    Gg = np.array([np.abs(sum(G[:, inputs[(r.field, r.element)], :] for r in g)).max(axis=1)
+                   for g in groups.values()]).T  # (xi element, group)
+    used = np.maximum((Gg > 0).sum(axis=1), 1)
     out = []
-    G = np.zeros((len(xi), len(nexts)))
-    for c, r in enumerate(nexts):
-        node = next(k for k, n in enumerate(ns) if n.op == "input" and dom.names[n.input[0]] == r.field
-                    and n.input[1] == r.element)
-        G[:, c] = S[xi, node]
-    used = np.maximum((G > 0).sum(axis=1), 1)
-    for c, r in enumerate(nexts):
+    for c, g in enumerate(groups.values()):
         with np.errstate(divide="ignore"):
-            share = np.where(G[:, c] > 0, BUDGETS["xi"] / 2 / (used * G[:, c]), np.inf)
-        out.append(Row(r.node, r.kind, r.field, r.element, float(share.min())))
-    return out
+            share = np.where(Gg[:, c] > 0, BUDGETS["xi"] / 2 / (used * Gg[:, c]), np.inf)
+        out += [Row(r.node, r.kind, r.field, r.element, float(share.min())) for r in g]
+    return sorted(out, key=lambda r: nexts.index(next(x for x in nexts if x.node == r.node)))
 
 
 def _compare_rows(g, values):
@@ -319,7 +323,7 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, n_samples=N_SAMPL
     f = law.function(robot)
     rows, nexts = _output_rows(law, f, nodes)
     A, values = sensitivities(nodes, dom, [r.node for r in rows + nexts], n_samples, seed)
-    nexts = _next_budgets(nodes, dom, rows, nexts, A.max(axis=2))
+    nexts = _next_budgets(nodes, dom, rows, nexts, n_samples, seed)
     compare = _compare_rows(g, values)
     if compare:
         A = np.concatenate([A, sensitivities(nodes, dom, [r.node for r in compare], n_samples, seed)[0]])
