@@ -21,9 +21,29 @@ import math
 
 import numpy as np
 
+from rmc.model import contract
+
 from . import arith, ranges
 
-BUDGETS = {"base": 2e-5, "heading": 2e-5, "joint": 2e-5, "xi": 2e-4}  # m, rad, rad, m/s or rad/s
+BUDGETS = contract.ERROR_BUDGETS
+
+
+def budgets_of(text):
+    """{kind: value} from "kind=value,..." (kinds of BUDGETS; the others keep their defaults), or ValueError naming
+    what is wrong."""
+    out = dict(BUDGETS)
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        kind, sep, value = item.partition("=")
+        if not sep or kind not in BUDGETS:
+            raise ValueError(f"{item!r}: expected KIND=VALUE with KIND one of {', '.join(BUDGETS)}")
+        try:
+            v = float(value)
+        except ValueError:
+            raise ValueError(f"{kind}: {value!r} is not a number") from None
+        if not (v > 0 and math.isfinite(v)):
+            raise ValueError(f"{kind}: the budget must be positive and finite, not {value}")
+        out[kind] = v
+    return out
 SENSITIVITY_MARGIN = 2.0
 FLOOR_FACTOR = 1.5
 COMPARE_GAP = 0.25
@@ -53,6 +73,7 @@ class Budget:
     met: bool           # every row's prediction within its budget
     cost: float         # ARMv6-M cycles of the chosen Options (the model of codegen/arith.py)
     samples: int        # task samples the sensitivities come from
+    budgets: dict = None  # the kinds' budgets it was made for (BUDGETS with the caller's values)
 
     def summary(self):
         """Per output group (eta_d base, heading and joints; xi; each next-state field): the largest budget,
@@ -64,11 +85,11 @@ class Budget:
                 continue
             name = group(r)
             g = out.setdefault(name, {"budget": 0.0, "predicted": 0.0, "floor": 0.0, "interface": 0.0, "met": True})
-            g["budget"] = max(g["budget"], r.budget)
+            g["budget"] = max(g["budget"], self.budgets["xi"] if name == "xi" else r.budget)  # xi's row: its half
             g["predicted"] = max(g["predicted"], p)
             g["floor"] = max(g["floor"], f)
             g["interface"] = max(g["interface"], i)
-            g["met"] = g["met"] and p <= r.budget
+            g["met"] = g["met"] and p <= r.budget  # xi: this step's half (the stored state has the other)
         return out
 
     def field_bounds(self, interface=True):
@@ -184,23 +205,23 @@ def sensitivities(ns, dom, seeds, n_samples=N_SAMPLES, seed=SEED, signed=False):
 
 
 # ---------------------------------------------------------------- rows
-def _output_rows(law, f, ns):
+def _output_rows(law, f, ns, budgets):
     rows, nexts = [], []
     for k, n in enumerate(ns):
         if n.op != "output":
             continue
         target, elem = law.bind_out[f.name_out(n.output[0])], n.output[1]
         if target == ("out", "xi"):
-            rows.append(Row(k, "out", "xi", elem, BUDGETS["xi"] / 2))
+            rows.append(Row(k, "out", "xi", elem, budgets["xi"] / 2))
         elif target == ("out", "eta_d"):
             kind = "base" if elem < 2 else "heading" if elem == 2 else "joint"
-            rows.append(Row(k, "out", "eta_d", elem, BUDGETS[kind]))
+            rows.append(Row(k, "out", "eta_d", elem, budgets[kind]))
         elif target[0] == "next" and law.field(target[1]).kind not in ("sign", "count"):
             nexts.append(Row(k, "next", target[1], elem, math.inf))
     return rows, nexts
 
 
-def _next_budgets(ns, dom, rows, nexts, n_samples, seed):
+def _next_budgets(ns, dom, rows, nexts, n_samples, seed, xi_budget):
     """Each stored value's share of half of xi's budget, through the next step's sensitivity to it. Stored
     elements written from the same node (the held heading and eta_d's heading) carry the same error: their
     sensitivities add with their signs at each sample before the largest magnitude is taken."""
@@ -216,7 +237,7 @@ def _next_budgets(ns, dom, rows, nexts, n_samples, seed):
     out = []
     for c, g in enumerate(groups.values()):
         with np.errstate(divide="ignore"):
-            share = np.where(Gg[:, c] > 0, BUDGETS["xi"] / 2 / (used * Gg[:, c]), np.inf)
+            share = np.where(Gg[:, c] > 0, xi_budget / 2 / (used * Gg[:, c]), np.inf)
         out += [Row(r.node, r.kind, r.field, r.element, float(share.min())) for r in g]
     return sorted(out, key=lambda r: nexts.index(next(x for x in nexts if x.node == r.node)))
 
@@ -317,13 +338,15 @@ def interface_term(g, dom, law, A):
     return _effect(A, q).max(axis=1)
 
 
-def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, n_samples=N_SAMPLES, seed=SEED):
-    """The Budget of one law's fixed-point graph (and the chosen Option per node, for the generator)."""
+def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, budgets=None, n_samples=N_SAMPLES, seed=SEED):
+    """The Budget of one law's fixed-point graph (and the chosen Option per node, for the generator); budgets:
+    {kind: value} over BUDGETS (default BUDGETS)."""
+    budgets = dict(BUDGETS, **(budgets or {}))
     g = arith.Graph(nodes, node_ranges)
     f = law.function(robot)
-    rows, nexts = _output_rows(law, f, nodes)
+    rows, nexts = _output_rows(law, f, nodes, budgets)
     A, values = sensitivities(nodes, dom, [r.node for r in rows + nexts], n_samples, seed)
-    nexts = _next_budgets(nodes, dom, rows, nexts, n_samples, seed)
+    nexts = _next_budgets(nodes, dom, rows, nexts, n_samples, seed, budgets["xi"])
     compare = _compare_rows(g, values)
     if compare:
         A = np.concatenate([A, sensitivities(nodes, dom, [r.node for r in compare], n_samples, seed)[0]])
@@ -333,5 +356,5 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, n_samples=N_SAMPL
     cost = sum(o.cost for o in chosen if o is not None)
     budget = Budget(tuple(o.tier if o else None for o in chosen), tuple(rows), tuple(float(x) for x in pred),
                     tuple(float(x) for x in interface_term(g, dom, law, A)), tuple(float(x) for x in floor),
-                    bool(np.all(pred <= np.array([r.budget for r in rows]))), float(cost), A.shape[2])
+                    bool(np.all(pred <= np.array([r.budget for r in rows]))), float(cost), A.shape[2], budgets)
     return budget, chosen

@@ -19,6 +19,7 @@ class Controller:
     robot: object         # model.robot.Robot
     files: dict           # {file name: text}: the law's .h and .c, and for fx the runtime it calls (stamped)
     formats: dict = None  # fx: field name -> fraction bits of its int32 elements
+    budgets: tuple = ()   # fx: ((kind, value), ...) the error budget it was generated for (empty: the defaults)
 
     @property
     def prefix(self):
@@ -54,11 +55,12 @@ def check(law_name, variant_name):
 
 
 @lru_cache(maxsize=None)
-def generate(law_name, variant_name, robot):
+def generate(law_name, variant_name, robot, budgets=()):
+    """The Controller; budgets (fx only): ((kind, value), ...) over codegen.budget.BUDGETS, sorted."""
     law, v = check(law_name, variant_name)
     if v.fixed:
-        plan = fixed.plan(law.name, robot)
-        files = fixed.generate(law, robot)
+        plan = fixed.plan(law.name, robot, budgets)
+        files = fixed.generate(law, robot, budgets)
         files.update(fixed.runtime_files(plan))
-        return Controller(law, v, robot, files, plan.formats())
+        return Controller(law, v, robot, files, plan.formats(), budgets)
     return Controller(law, v, robot, cgen.generate(law, v, robot))

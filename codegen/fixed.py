@@ -51,7 +51,8 @@ class Plan:
 
 
 @lru_cache(maxsize=None)
-def plan(law_name, robot, n_samples=SAMPLES):
+def plan(law_name, robot, budgets=(), n_samples=SAMPLES):
+    """The Plan of a law on a robot; budgets: ((kind, value), ...) over codegen.budget.BUDGETS (the rest default)."""
     law = check_law(contract.law(law_name))
     f = law.function(robot)
     dom = domain.of(law_name, robot)
@@ -63,7 +64,7 @@ def plan(law_name, robot, n_samples=SAMPLES):
             target = law.bind_out[f.name_out(n.output[0])]
             if target[0] == "out":
                 out_frac[target[1]] = min(out_frac.get(target[1], 62), rs[k].frac, 30)
-    b, chosen = budget.plan_budget(law, robot, dom, ns, rs, out_frac)
+    b, chosen = budget.plan_budget(law, robot, dom, ns, rs, out_frac, dict(budgets))
     return Plan(law, robot, dom, ns, rs, out_frac, kept, b, chosen)
 
 
@@ -321,9 +322,9 @@ def runtime_files(p):
     return runtime.files_for(source_text(p))
 
 
-def generate(law, robot):
+def generate(law, robot, budgets=()):
     """{file name: text} of law's fixed-point controller (its .c and .h; the runtime is runtime_files)."""
-    return generate_plan(plan(law.name, robot))
+    return generate_plan(plan(law.name, robot, budgets))
 
 
 def generate_plan(p):

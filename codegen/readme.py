@@ -72,7 +72,7 @@ def _fixed_point(ctrl):
 
 def _accuracy(ctrl):
     from . import budget, fixed
-    b = fixed.plan(ctrl.law.name, ctrl.robot).budget
+    b = fixed.plan(ctrl.law.name, ctrl.robot, ctrl.budgets).budget
     out = ["### Accuracy (error budget)", "",
            "How far each output may be from the exact law at the inputs the integers represent:", "",
            "| output | budget | predicted bound | floor | + interface | met |", "|---|---:|---:|---:|---:|---|"]

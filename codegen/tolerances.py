@@ -47,7 +47,7 @@ def golden(ctrl):
     reals = [fl for fl in law.outputs + law.state if fl.name not in exact]
     if not ctrl.variant.fixed:
         return {**{fl.name: FLOAT_GOLDEN[ctrl.variant.name] for fl in reals}, **exact}
-    predicted = fixed.plan(law.name, ctrl.robot).budget.field_bounds()
+    predicted = fixed.plan(law.name, ctrl.robot, ctrl.budgets).budget.field_bounds()
     cmd, scaled = law.limited[0], law.limited[1]
     gain = float(np.max(np.sum(np.abs(kinematics.allocation_matrix(ctrl.robot)), axis=1)))
     predicted[cmd] = gain * predicted[scaled]

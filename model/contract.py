@@ -36,6 +36,10 @@ STATUS_BITS = (
 )
 STATUS = {name: bit for name, bit, _ in STATUS_BITS}
 # a step returns the safe command when any of these is set
+# the fixed-point variant's default error budget per output kind (codegen/budget.py): eta_d's base position (m),
+# heading and joint targets (rad), and xi (m/s, rad/s)
+ERROR_BUDGETS = {"base": 2e-5, "heading": 2e-5, "joint": 2e-5, "xi": 2e-4}
+
 SAFE_BITS = (STATUS["UNREACHABLE"] | STATUS["NONFINITE_INPUT"] | STATUS["BAD_STATE"] | STATUS["OUT_OF_DOMAIN"]
              | STATUS["NONFINITE_RESULT"])
 assert STATUS["UNREACHABLE"] == laws.FLAG_UNREACHABLE and STATUS["HEADING_HELD"] == laws.FLAG_HEADING_HELD

@@ -14,7 +14,22 @@ def controller_of(args, robot):
         controller.check(args.law, args.variant)
     except ValueError as e:
         raise UsageError(f"argument --law/--variant: {e}") from None
-    return controller.generate(args.law, args.variant, robot)
+    return controller.generate(args.law, args.variant, robot, budgets_of(args))
+
+
+def budgets_of(args):
+    """The --budget values as the generator takes them (sorted items; empty without --budget)."""
+    text = getattr(args, "budget", None)
+    if text is None:
+        return ()
+    from rmc.codegen import budget
+    from rmc.codegen.variants import variant
+    if not variant(args.variant).fixed:
+        raise UsageError("argument --budget: only the fixed-point variant (fx) has an error budget")
+    try:
+        return tuple(sorted(budget.budgets_of(text).items()))
+    except ValueError as e:
+        raise UsageError(f"argument --budget: {e}") from None
 
 
 def cmd_codegen(args):
@@ -31,7 +46,7 @@ def cmd_codegen(args):
     if ctrl.formats:
         from rmc.codegen import budget, fixed
         result["frac_bits"] = ctrl.formats
-        b = fixed.plan(ctrl.law.name, robot).budget
+        b = fixed.plan(ctrl.law.name, robot, ctrl.budgets).budget
         result["error_budget"] = {"method": budget.METHOD, "samples": b.samples, "outputs": b.summary()}
     emit(args, result, text="\n".join(str(p) for p in paths))
 
@@ -63,6 +78,10 @@ def register(sub):
     _law_variant(p)
     p.add_argument("--out", required=True, help="output directory (created if needed)")
     p.add_argument("--force", action="store_true", help="overwrite files in --out that rmc did not write")
+    p.add_argument("--budget", metavar="KIND=VALUE[,...]",
+                   help="fx: the error budget per output kind (base m, heading and joint rad, xi SI; default "
+                        + ",".join(f"{k}={v:g}" for k, v in contract.ERROR_BUDGETS.items())
+                        + "): the arithmetic of every node follows from it")
     add_robot(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_codegen)

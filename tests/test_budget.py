@@ -157,3 +157,30 @@ def test_generated_step_does_what_the_plan_says():
     counts = {t: sum(1 for o in p.chosen if o is not None and o.tier == t) for t in ("mul3", "mul64")}
     assert src.count("rmc_fx_mul3(") == counts["mul3"]
     assert src.count("rmc_fx_mul(") == counts["mul64"]
+
+
+def test_cli_budget_reaches_the_generator(tmp_path):
+    """rmc codegen --budget: the folder's error budget is the one asked for, and a looser one costs no more."""
+    import json
+    import subprocess
+    import sys
+    out = {}
+    for name, budget_arg in (("default", []), ("loose", ["--budget", "joint=1e-3,xi=1e-2"])):
+        r = subprocess.run([sys.executable, "-m", "rmc", "codegen", "--variant", "fx", "--law", "resolved_fd",
+                            "--out", str(tmp_path / name), "--json"] + budget_arg, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        out[name] = json.loads(r.stdout)["error_budget"]["outputs"]
+    assert out["loose"]["eta_d joints"]["budget"] == 1e-3 and out["loose"]["xi"]["budget"] == 1e-2
+    assert out["default"]["eta_d joints"]["budget"] == 2e-5
+    loose = fixed.plan("resolved_fd", JR2, (("joint", 1e-3), ("xi", 1e-2)))
+    assert loose.budget.cost <= fixed.plan("resolved_fd", JR2).budget.cost
+
+
+@pytest.mark.parametrize("arg, word", [("joint=-1", "positive"), ("speed=1", "KIND"), ("xi=abc", "not a number")])
+def test_cli_bad_budget_exits_2_naming_it(tmp_path, arg, word):
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "rmc", "codegen", "--variant", "fx", "--out", str(tmp_path / "x"),
+                        "--budget", arg], capture_output=True, text=True)
+    assert r.returncode == 2 and "--budget" in r.stderr and word in r.stderr
+    assert not (tmp_path / "x").exists()
