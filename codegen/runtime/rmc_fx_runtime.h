@@ -338,6 +338,32 @@ RMC_FX_INLINE int32_t rmc_fx_mul16(int32_t a, unsigned ka, int32_t b, unsigned k
     return rmc_fx_asr32(p, (unsigned)d) + (int32_t)(((uint32_t)p >> (unsigned)(d - 1)) & 1u);
 }
 
+/* Unsigned top words in 32-bit arithmetic, for the kernels (bounds in codegen/kernels.py). ARMv6-M has no long
+ * multiply: these are two or three MULS, the same integers on every target. */
+
+/* the constant k, hidden from the optimiser on ARMv6-M: GCC turns a product by a constant into up to nine shifts
+ * and adds there, where a load and a one-cycle MULS is cheaper */
+RMC_FX_LEAF uint32_t rmc_fx_opaque(uint32_t k)
+{
+#if defined(__GNUC__) && defined(__ARM_ARCH_6M__)
+    __asm__("" : "+l"(k));
+#endif
+    return k;
+}
+
+/* a b / 2^32 from three 16x16 products (al bl and two floors dropped): in (a b / 2^32 - 3, a b / 2^32] */
+RMC_FX_LEAF uint32_t rmc_fx_umulhi(uint32_t a, uint32_t b)
+{
+    const uint32_t ah = a >> 16, al = a & 0xFFFFu, bh = b >> 16, bl = b & 0xFFFFu;
+    return ah * bh + ((ah * bl) >> 16) + ((al * bh) >> 16);
+}
+
+/* a b / 2^16 for b <= 2^16 where the result is below 2^32, from two products: in (a b / 2^16 - 1, a b / 2^16] */
+RMC_FX_LEAF uint32_t rmc_fx_umulh16(uint32_t a, uint32_t b)
+{
+    return (a >> 16) * b + (((a & 0xFFFFu) * b) >> 16);
+}
+
 uint32_t rmc_fx_udiv_q31(uint64_t n, uint32_t d);  /* floor(n / d) for n < d 2^31, d < 2^31 (ARMv6-M) */
 
 /* a*2^s / b truncated, -31 <= s <= 62; b == 0 saturates to the sign of a (0 for a == 0), counted */
@@ -434,6 +460,24 @@ void     rmc_fx_sincos(uint32_t bam, int32_t *s, int32_t *c); /* Q30 */
 int32_t  rmc_fx_atan2(int32_t y, int32_t x);                  /* same scale for y and x; Q29 radians */
 int32_t  rmc_fx_acos(int32_t x, uint32_t *sat);               /* Q30 -> Q29 radians */
 int32_t  rmc_fx_asin(int32_t x, uint32_t *sat);               /* Q30 -> Q29 radians */
+/* The 32-bit kernels (codegen/kernels.py states each one's formats and error bound). sincos_lo/_hi return sin in
+ * the low word and cos in the high word, Q30 each: read them with rmc_fx_sin_of and rmc_fx_cos_of. */
+uint64_t rmc_fx_sincos_lo(uint32_t bam);
+uint64_t rmc_fx_sincos_hi(uint32_t bam);
+RMC_FX_LEAF int32_t rmc_fx_sin_of(uint64_t sc) { return rmc_fx_i32((uint32_t)sc); }
+RMC_FX_LEAF int32_t rmc_fx_cos_of(uint64_t sc) { return rmc_fx_i32((uint32_t)(sc >> 32)); }
+uint32_t rmc_fx_recip(uint32_t d);                  /* 2^62 / d for d in [2^31, 2^32), rounded down */
+int32_t  rmc_fx_atan2_lo(int32_t y, int32_t x);     /* same scale for y and x; Q29 radians */
+int32_t  rmc_fx_atan2_hi(int32_t y, int32_t x);
+uint32_t rmc_fx_sqrt_unit_lo(uint32_t n);           /* sqrt(n / 2^32) in Q31 for n in [2^30, 2^32) */
+uint32_t rmc_fx_sqrt_unit_hi(uint32_t n);
+int32_t  rmc_fx_sqrt_lo(int32_t a, int s, uint32_t *sat);   /* sqrt(a * 2^s); a < 0: 0, counted */
+int32_t  rmc_fx_sqrt_hi(int32_t a, int s, uint32_t *sat);
+int32_t  rmc_fx_acos_lo(int32_t x, uint32_t *sat);  /* Q30 -> Q29 radians; |x| > 1 clamped, counted */
+int32_t  rmc_fx_acos_hi(int32_t x, uint32_t *sat);
+int32_t  rmc_fx_asin_lo(int32_t x, uint32_t *sat);
+int32_t  rmc_fx_asin_hi(int32_t x, uint32_t *sat);
+int32_t  rmc_fx_div_lo(int32_t a, int32_t b, int s, uint32_t *sat);  /* a * 2^s / b rounded; b == 0 as rmc_fx_div */
 /* the command limit: see rmc_fx_limit.c; returns 1 when it scaled cmd and with */
 int      rmc_fx_limit(int32_t *cmd, const int32_t *lim, uint32_t n, int32_t *with, uint32_t n_with);
 
