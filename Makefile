@@ -32,6 +32,7 @@ bench: $(STAMP) toolchain
 	$(PY) -m bench.table2_bench
 	$(PY) -m bench.c_step_bench
 	$(PY) -m bench.fx_accuracy
+	$(PY) -m bench.kernels_bench
 	$(PY) -m bench.robots_bench
 
 # the long sanitizer fuzz of every generated controller of the registry (make test runs short ones)

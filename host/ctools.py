@@ -12,7 +12,7 @@ import shutil
 import subprocess
 import sys
 
-from rmc.codegen import controller as codegen, runtime
+from rmc.codegen import controller as codegen, kernels, runtime
 from rmc.files import cache_dir, write_atomic
 
 from . import fuzz as fuzz_harness
@@ -128,6 +128,54 @@ def runtime_check(n=200000):
         raise RuntimeError(f"build of the runtime check failed:\n{r.stderr}")
     r = run([exe, n])
     return [json.loads(line) for line in r.stdout.splitlines() if line.strip()], r.returncode, r.stderr
+
+
+def kernel_harness(flags=SANITIZE, tag="san"):
+    """A build (default: under the sanitizers) of host/c/fx_kernel_check.c with every runtime file and the kernels'
+    test shims."""
+    files = runtime.all_files()
+    files["fx_kernel_check.c"] = (HARNESS / "fx_kernel_check.c").read_text()
+    files["rmc_kt_shims.c"] = kernels.shims_source()
+    src = folder(files, "fx_kernel_check")
+    exe = src / f"check-{tag}"
+    if not exe.exists():
+        cfiles = [src / n for n in sorted(files) if n.endswith(".c")]
+        r = build_executable(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-DRMC_KT_TABLE"] + list(flags)
+                             + [f"-I{src}"] + cfiles + ["-lm"], exe)
+        if r.returncode:
+            raise RuntimeError(f"build of the kernel check failed:\n{r.stderr}")
+    return exe
+
+
+def kernel_check(n, names=None, flags=SANITIZE, tag="san"):
+    """Accuracy records of kernels (default: all of codegen/kernels.py) against libm, n inputs each, under the
+    sanitizers; (records, exit status, stderr)."""
+    args = []
+    for k in kernels.KERNELS if names is None else [kernels.kernel(x) for x in names]:
+        lo, hi = kernels.shifts(k)
+        args += [k.name, repr(k.bound.absolute), repr(k.bound.relative), lo, hi]
+    r = run([kernel_harness(flags, tag), "check", n] + args)
+    return [json.loads(line) for line in r.stdout.splitlines() if line.strip()], r.returncode, r.stderr
+
+
+def kernel_sweep(stride, names, flags=("-O2",), tag="O2"):
+    """Records of one-argument kernels on every stride-th argument of their domain (stride 1: all of it); by
+    default an optimised build without the sanitizers (the full sweeps are long)."""
+    args = []
+    for k in (kernels.kernel(x) for x in names):
+        args += [k.name, repr(k.bound.absolute), repr(k.bound.relative)]
+    r = run([kernel_harness(flags, tag), "sweep", stride] + args)
+    return [json.loads(line) for line in r.stdout.splitlines() if line.strip()], r.returncode, r.stderr
+
+
+def kernel_run(name, words):
+    """The host build's output words of kernel `name` on input words (an (m, 3) uint32 array): (m, 3) uint32."""
+    import numpy as np
+    data = np.ascontiguousarray(words, dtype="<u4").tobytes()
+    p = subprocess.run([str(kernel_harness()), "run", name], input=data, capture_output=True)
+    if p.returncode:
+        raise RuntimeError(f"kernel run of {name} failed:\n{p.stderr.decode()}")
+    return np.frombuffer(p.stdout, dtype="<u4").reshape(-1, kernels.OUT_WORDS)
 
 
 def fuzz_all(n, seed, robot):

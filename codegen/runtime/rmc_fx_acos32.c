@@ -28,8 +28,8 @@ RMC_FX_LEAF uint32_t asin_excess(uint32_t t, int hi)
         r = 322157525u + rmc_fx_umulhi(z, r);
         r = 715827306u + rmc_fx_umulhi(z, r);
     } else {
-        r = 168334281u + rmc_fx_umulh16(z, rmc_fx_opaque(3381u));
-        r = 324443188u + rmc_fx_umulh16(z, r >> 16);
+        r = 168334281u + (rmc_fx_umulh16(z, rmc_fx_opaque(54093u)) >> 4);  /* c3 in Q20 */
+        r = 324443188u + rmc_fx_umulhi(z, r);
         r = 715753130u + rmc_fx_umulhi(z, r);
     }
     return rmc_fx_umulhi(rmc_fx_umulhi(z, t), r);          /* t^3 R(t^2) */

@@ -22,14 +22,14 @@ static const uint32_t QUADRANT_SIN[65] = {
  * its angle x within the quadrant; Q30 rounded */
 RMC_FX_LEAF uint64_t by_quadrant(uint32_t bam, uint32_t S, uint32_t C)
 {
-    uint32_t s30 = (S + 1u) >> 1, c30 = (C + 1u) >> 1, sin, cos;
+    uint32_t s30 = (S + 1u) >> 1, c30 = (C + 1u) >> 1, sw, cw;  /* sin and cos words */
     switch (bam >> 30) {
-    case 0u: sin = s30; cos = c30; break;
-    case 1u: sin = c30; cos = 0u - s30; break;
-    case 2u: sin = 0u - s30; cos = 0u - c30; break;
-    default: sin = 0u - c30; cos = s30; break;
+    case 0u: sw = s30; cw = c30; break;
+    case 1u: sw = c30; cw = 0u - s30; break;
+    case 2u: sw = 0u - s30; cw = 0u - c30; break;
+    default: sw = 0u - c30; cw = s30; break;
     }
-    return ((uint64_t)cos << 32) | sin;
+    return ((uint64_t)cw << 32) | sw;
 }
 
 uint64_t rmc_fx_sincos_lo(uint32_t bam)
