@@ -17,6 +17,8 @@
  *   rmc_fx_atan2: Q29 radians in (-pi, pi], |error| <= 1e-7 rad for any (y, x) != (0, 0); atan2(0, 0) = 0
  *   rmc_fx_acos, rmc_fx_asin: Q30 argument, Q29 radians, |error| <= 1e-7 rad; |x| > 1 clamped (counted)
  *   rmc_fx_bam: radians -> binary angle (2^32 per turn), |error| <= 2^-30 turn + 2.4e-10 * |angle|
+ * The 32-bit kernels (rmc_fx_*_lo, rmc_fx_*_hi: sin/cos, atan2, acos/asin, sqrt, division) state their formats and
+ * bounds in codegen/kernels.py, the one description the generator and the tests read.
  */
 #ifndef RMC_FX_RUNTIME_H
 #define RMC_FX_RUNTIME_H
