@@ -14,6 +14,14 @@ Error bounds: |kernel - exact| <= absolute + relative * |exact|, with `absolute`
   "lsb"   LSB of the result's own format.
 `exact` is the mathematical function of the argument integers (computed in double or long double by the tests).
 
+How a generated step calls them (x at f fraction bits, sat its saturation counter):
+    uint64_t sc = rmc_fx_sincos_lo(rmc_fx_bam(x, f));    s = rmc_fx_sin_of(sc), c = rmc_fx_cos_of(sc): Q30
+    t = rmc_fx_atan2_hi(y, x);                           y and x in one format (any); t in Q29 radians
+    t = rmc_fx_acos_lo(rmc_fx_cvt(x, 30 - f, &sat), &sat);   the argument in Q30; t in Q29 radians
+    r = rmc_fx_sqrt_hi(a, s, &sat);                      as rmc_fx_sqrt: r = round(sqrt(a 2^s))
+    q = rmc_fx_div_lo(a, b, s, &sat);                    as rmc_fx_div, but rounded: q = a 2^s / b
+The error of the arguments (their own rounding, rmc_fx_bam's conversion) comes on top of the kernel's bound.
+
 Cycles: (min, max) estimated by firmware/timing.py over `sample_inputs(kernel, CYCLE_SAMPLES)` on the emulator,
 -O2, from the kernel's first instruction to its return (the caller's BL, argument set-up and result use not
 included; the packed sin/cos return saves the caller two loads and two address computations).
@@ -142,11 +150,11 @@ KERNELS = (
     Kernel("rmc_fx_sqrt_lo", "sqrt", "lo", "int32_t", _SQRT, "rmc_fx_sqrt32.c", _ROOT,
            Bound(0.5, "lsb", 2e-8),
            "the unit root (one Heron step) of a moved into [2^30, 2^32) by shifts, then shifted back",
-           cycles={"cortex-m0plus": (39, 154), "cortex-m3": (11, 116)}),
+           cycles={"cortex-m0plus": (39, 159), "cortex-m3": (11, 121)}),
     Kernel("rmc_fx_sqrt_hi", "sqrt", "hi", "int32_t", _SQRT, "rmc_fx_sqrt32.c", _ROOT,
            Bound(0.5, "lsb", 3e-9),
            "the same with two Heron steps",
-           cycles={"cortex-m0plus": (39, 179), "cortex-m3": (13, 133)}),
+           cycles={"cortex-m0plus": (39, 184), "cortex-m3": (13, 138)}),
     Kernel("rmc_fx_sqrt", "sqrt", "exact", "int32_t", _SQRT, "rmc_fx_sqrt.c", _ROOT,
            Bound(0.5, "lsb"), "digit by digit on a 64-bit radicand, rounded (for s < 0 the radicand a 2^s is "
            "floored first)", domain={"s": (0, 32)},
@@ -154,7 +162,7 @@ KERNELS = (
     Kernel("rmc_fx_div_lo", "div", "lo", "int32_t", _DIV, "rmc_fx_div32.c", _QUOT,
            Bound(0.5, "lsb", 1e-8),
            "|a|, |b| moved into [2^31, 2^32), |a| times the reciprocal of |b|, shifted back",
-           cycles={"cortex-m0plus": (40, 185), "cortex-m3": (32, 154)}),
+           cycles={"cortex-m0plus": (40, 190), "cortex-m3": (32, 159)}),
     Kernel("rmc_fx_div", "div", "exact", "int32_t", _DIV, "rmc_fx_runtime.h",
            _QUOT.replace("rounded to nearest", "truncated toward zero"),
            Bound(1.0, "lsb"), "64-bit dividend; on ARMv6-M a 31-step shift-subtract division (inline: its cycles "

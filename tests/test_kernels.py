@@ -91,6 +91,24 @@ def test_kernel_is_within_its_bound_against_libm(name):
         assert rec["max_err"] <= k.bound.absolute, rec
 
 
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+def test_32_bit_sqrt_and_division_take_any_shift():
+    """s far outside the useful range (INT_MIN, INT_MAX included) saturates or gives 0, with no sanitizer report."""
+    big, small = [2 ** 31 - 1, 1000, 95, 65], [-2 ** 31, -1000, -95, -65]
+    for name in ("rmc_fx_sqrt_lo", "rmc_fx_sqrt_hi"):
+        rows = np.array([[a, s & 0xFFFFFFFF, 0] for a in (1, 12345, 2 ** 31 - 1) for s in big + small], dtype=np.uint32)
+        out = ctools.kernel_run(name, rows)
+        for (a, s, _), (r, _, sat) in zip(rows, out):
+            assert (r, sat) == ((2 ** 31 - 1, 1) if s < 2 ** 31 else (0, 0)), (name, a, s)
+    rows = np.array([[a & 0xFFFFFFFF, b & 0xFFFFFFFF, s & 0xFFFFFFFF] for a in (1, -7, 2 ** 31 - 1) for b in (3, -2 ** 31)
+                     for s in big + small], dtype=np.uint32)
+    out = ctools.kernel_run("rmc_fx_div_lo", rows)
+    for (a, b, s), (q, _, sat) in zip(rows, out):
+        negative = (a >> 31) != (b >> 31)
+        want = ((2 ** 32 - (2 ** 31 - 1)) if negative else 2 ** 31 - 1, 1) if s < 2 ** 31 else (0, 0)
+        assert (q, sat) == want, (a, b, s, q, sat)
+
+
 def test_the_check_fails_a_kernel_held_to_a_tighter_bound():
     """The harness really compares: sincos_lo against a bound below its error, atan2_hi against lo's error."""
     (rec,), rc, _ = ctools.kernel_check(20000, ["rmc_fx_sincos_lo"])

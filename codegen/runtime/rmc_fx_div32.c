@@ -24,6 +24,7 @@ int32_t rmc_fx_div_lo(int32_t a, int32_t b, int s, uint32_t *sat)
     int ka = 0, kb = 0, p;
     if (ub == 0u) return a == 0 ? 0 : rmc_fx_saturate((uint32_t)a >> 31, sat);
     if (ua == 0u) return 0;
+    if ((unsigned)s + 94u > 188u) s = s > 0 ? 94 : -94;  /* the same result (saturated; 0), no overflow below */
     ua = normalised(ua, &ka);
     ub = normalised(ub, &kb);
     q = rmc_fx_umulhi(ua, rmc_fx_recip(ub));

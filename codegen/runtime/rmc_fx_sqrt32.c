@@ -48,6 +48,7 @@ RMC_FX_LEAF int32_t sqrt_scaled(int32_t a, int s, uint32_t *sat, int hi)
         if (a < 0) ++*sat;
         return 0;
     }
+    if ((unsigned)s + 64u > 128u) e = s > 0 ? 64 : -64;  /* the same result (saturated; 0), no overflow below */
     if ((n >> 16) == 0u) { n <<= 16; e -= 16; }
     if ((n >> 24) == 0u) { n <<= 8; e -= 8; }
     if ((n >> 28) == 0u) { n <<= 4; e -= 4; }
