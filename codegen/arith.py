@@ -17,20 +17,17 @@ from dataclasses import dataclass, field
 import math
 from typing import Callable
 
+from . import kernels
+from .ranges import BOOL_OPS
+
 INT32_MAX = 2 ** 31 - 1
 FIT_HEADROOM = 1 + 2 ** -6   # a proven magnitude must fit with 1/64 to spare for upstream rounding error
-MUL3_MAX_SHIFT = 2           # the 3-MULS top word shifted left by at most 2 (its error at most 4 LSB)
+MUL3_MAX_SHIFT = 2           # the 3-MULS top word shifted left by at most 2 (its error at most 8 LSB)
 
 # ARMv6-M cycles inside a step at -O2 (measured on the emulator's timing model, see docs/fixed-point.md)
 COST = {"add32": 5, "add32s": 9, "add64": 39, "mul3": 18, "mul64": 50, "cvt": 3, "cmp32": 3, "cmp64": 20}
 
-# the runtime's kernels: stated accuracy (absolute, radians or result units) at their fixed result formats
-KERNELS = {
-    "sincos": {"error": 4e-9, "out_frac": 30, "cost": 362},
-    "atan2": {"error": 1e-7, "out_frac": 29, "cost": 533},
-    "acos": {"error": 1e-7, "out_frac": 29, "cost": 1086},
-    "asin": {"error": 1e-7, "out_frac": 29, "cost": 1086},
-}
+ANGLE_FRAC, UNIT_FRAC = 29, 30  # the kernels' angle results are Q29, their unit arguments and sin/cos Q30
 BAM_ERROR_TURNS = 2 ** -30    # rmc_fx_bam: 2^-30 turn + 2.4e-10 |angle|
 BAM_ERROR_REL = 2.4e-10
 
@@ -62,6 +59,26 @@ class Graph:
     def __init__(self, nodes, ranges):
         self.ns, self.rs = nodes, ranges
         self.fr = [r.frac for r in ranges]
+        self.grain = []
+        for k, n in enumerate(nodes):
+            self.grain.append(self._grain(k, n))
+
+    def _grain(self, k, n):
+        """The fewest fraction bits that hold node k's every value exactly (its format's, unless its values are
+        coarser: integers, constants, a choice between such), so converting it to at least that many is exact."""
+        if n.op in BOOL_OPS:
+            return 0
+        if n.op == "const":
+            f = -31
+            while f < self.fr[k] and not float(n.value * 2.0 ** f).is_integer():
+                f += 1
+            return f
+        if n.op == "if_else_zero":
+            return min(self.grain[n.args[1]], self.fr[k])
+        if n.op in ("add", "sub", "neg", "assign", "fmin", "fmax"):
+            g = max(self.grain[j] for j in n.args)
+            return g if g <= self.fr[k] else self.fr[k]
+        return self.fr[k]
 
     def magnitude(self, j):
         """A bound on |node j|'s fixed-point value: its interval (proven, or the saturation range it cannot leave)."""
@@ -84,7 +101,7 @@ class Graph:
         if d == 0:
             return v(j), 0.0
         if d < 0:
-            return f"rmc_fx_cvt({v(j)}, {d}, &sat)", (lsb(f) / 2 if d > -64 else 0.0)
+            return f"rmc_fx_cvt({v(j)}, {d}, &sat)", (lsb(f) / 2 if self.grain[j] > f else 0.0)
         if self.fits(j, f):
             return f"rmc_fx_shl({v(j)}, {d}u)", 0.0
         return f"rmc_fx_cvt({v(j)}, {d}, &sat)", 0.0
@@ -118,7 +135,7 @@ def _sum_options(g, k):
     if c - fo <= 62:
         def emit64(v):
             return f"rmc_fx_{n.op}({v(a[0])}, {c - fa[0]}, {v(a[1])}, {c - fa[1]}, {c - fo}u, &sat)"
-        own = lsb(fo) / 2 if c > fo else 0.0
+        own = lsb(fo) / 2 if c > fo and max(g.grain[j] for j in a) > fo else 0.0
         errors = {k: own} if own else {}
         for j, f in zip(a, fa):
             if f > c:
@@ -127,20 +144,25 @@ def _sum_options(g, k):
     return opts
 
 
+def mul3_error(s):
+    """rmc_fx_mul3's bound in LSB of its result at shift s (the runtime header derives it)."""
+    return 2.0 if s == 32 else 2.0 ** (33 - s) + 0.5
+
+
 def _product_options(g, k):
     n, fo = g.ns[k], g.fr[k]
     a = (n.args[0], n.args[0]) if n.op == "sq" else n.args
     s = g.fr[a[0]] + g.fr[a[1]] - fo
     opts = []
     if s >= 32:
-        own = (1.0 if s == 32 else 2.0 ** (32 - s) + 0.5) * lsb(fo)
+        own = mul3_error(s) * lsb(fo)
         opts.append(Option("mul3", COST["mul3"], {k: own}, lambda v: f"rmc_fx_mul3({v(a[0])}, {v(a[1])}, {s}u)"))
     elif s >= 32 - MUL3_MAX_SHIFT:
         d = 32 - s
         if g.fits(k, fo):
             def emit(v):
                 return f"rmc_fx_shl(rmc_fx_mul3({v(a[0])}, {v(a[1])}, 32u), {d}u)"
-            opts.append(Option("mul3", COST["mul3"] + 1, {k: lsb(fo - d)}, emit))
+            opts.append(Option("mul3", COST["mul3"] + 1, {k: mul3_error(32) * lsb(fo - d)}, emit))
     opts.append(Option("mul64", COST["mul64"], {k: lsb(fo) / 2} if s > 0 else {},
                        lambda v: f"rmc_fx_mul({v(a[0])}, {v(a[1])}, {s}u, &sat)"))
     return opts
@@ -196,31 +218,67 @@ def _kernel_out(g, k, call, f_kernel):
     return f"rmc_fx_cvt({call}, {fo - f_kernel}, &sat)", lsb(fo) / 2
 
 
+def _tiers(g, k, family, own_error, emit_of, charges=None):
+    """Options of node k over the kernels of a family (codegen/kernels.py), cheapest first, a dearer one kept only
+    where it is more accurate; own_error(kernel): the node's error with it, emit_of(kernel): its expression."""
+    out = []
+    for kern in kernels.family(family):
+        e = own_error(kern)
+        if e is None or (out and e >= out[-1].errors[k]):
+            continue
+        errors = {k: e}
+        for j, x in (charges or {}).items():
+            _charge(errors, j, x)
+        out.append(Option(kern.name, kern.cost(), errors, emit_of(kern)))
+    return out
+
+
 def _kernel_options(g, k):
     n, a, fo = g.ns[k], g.ns[k].args, g.fr[k]
     fa = [g.fr[j] for j in a]
     if n.op == "atan2":
         # one scale for both: the finer operand's where the coarser one is proven to fit there (exact), else
-        # the coarser's (the finer one rounds)
+        # the coarser's (the finer one rounds; an operand rounded by e moves the angle by e / r, its sensitivity
+        # carries the 1 / r)
         c = max(fa) if all(g.shift_proven(j, max(fa)) for j in a) else min(fa)
-        spec = KERNELS["atan2"]
+        charges = {j: g.convert(j, c, str)[1] for j in a}
 
-        def emit(v):
-            call = f"rmc_fx_atan2({g.convert(a[0], c, v)[0]}, {g.convert(a[1], c, v)[0]})"
-            return _kernel_out(g, k, call, spec["out_frac"])[0]
-        errors = {k: spec["error"] + _kernel_out(g, k, "", spec["out_frac"])[1]}
-        for j in a:
-            # an operand rounded by e moves the angle by e / r (its sensitivity carries the 1 / r)
-            _charge(errors, j, g.convert(j, c, str)[1])
-        return [Option("atan2", spec["cost"], errors, emit)]
-    spec = KERNELS[n.op]
+        def emit_of(kern):
+            return lambda v: _kernel_out(
+                g, k, f"{kern.name}({g.convert(a[0], c, v)[0]}, {g.convert(a[1], c, v)[0]})", ANGLE_FRAC)[0]
+        return _tiers(g, k, "atan2", lambda kern: kern.bound.absolute + _kernel_out(g, k, "", ANGLE_FRAC)[1],
+                      emit_of, charges)
+    charges = {a[0]: g.convert(a[0], UNIT_FRAC, str)[1]}
 
-    def emit(v):
-        call = f"rmc_fx_{n.op}({g.convert(a[0], 30, v)[0]}, &sat)"
-        return _kernel_out(g, k, call, spec["out_frac"])[0]
-    errors = {k: spec["error"] + _kernel_out(g, k, "", spec["out_frac"])[1]}
-    _charge(errors, a[0], g.convert(a[0], 30, str)[1])
-    return [Option(n.op, spec["cost"], errors, emit)]
+    def emit_of(kern):
+        return lambda v: _kernel_out(g, k, f"{kern.name}({g.convert(a[0], UNIT_FRAC, v)[0]}, &sat)", ANGLE_FRAC)[0]
+    return _tiers(g, k, n.op, lambda kern: kern.bound.absolute + _kernel_out(g, k, "", ANGLE_FRAC)[1], emit_of,
+                  charges)
+
+
+def _relative(g, k, kern):
+    """A sqrt or division kernel's error bound at node k (its result is at the node's format)."""
+    return kern.bound.absolute * lsb(g.fr[k]) + kern.bound.relative * g.magnitude(k)
+
+
+def _root_options(g, k):
+    a, fo = g.ns[k].args[0], g.fr[k]
+    s = 2 * fo - g.fr[a]
+
+    def own(kern):
+        lo, hi = kernels.shifts(kern)
+        return _relative(g, k, kern) if lo <= s <= hi else None
+    return _tiers(g, k, "sqrt", own, lambda kern: lambda v: f"{kern.name}({v(a)}, {s}, &sat)")
+
+
+def _quotient_options(g, k):
+    (a, b), fo = g.ns[k].args, g.fr[k]
+    s = fo + g.fr[b] - g.fr[a]
+
+    def own(kern):
+        lo, hi = kernels.shifts(kern)
+        return _relative(g, k, kern) if lo <= s <= hi else None
+    return _tiers(g, k, "div", own, lambda kern: lambda v: f"{kern.name}({v(a)}, {v(b)}, {s}, &sat)")
 
 
 def _unary(g, k, name):
@@ -254,11 +312,9 @@ def options(g, k):
     if op in ("neg", "fabs"):
         return _unary(g, k, "neg" if op == "neg" else "abs")
     if op == "div":
-        fa = [g.fr[j] for j in a]
-        return [Option("div", 300, {k: lsb(fo)},
-                       lambda v: f"rmc_fx_div({v(a[0])}, {v(a[1])}, {fo + fa[1] - fa[0]}, &sat)")]
+        return _quotient_options(g, k)
     if op == "sqrt":
-        return [Option("sqrt", 555, {k: lsb(fo) / 2}, lambda v: f"rmc_fx_sqrt({v(a[0])}, {2 * fo - g.fr[a[0]]}, &sat)")]
+        return _root_options(g, k)
     if op == "wrap":
         fw = min(max(g.fr[a[0]], 24), 28)  # rmc_fx_wrap takes 24..28 fraction bits (2 pi fits, few turns)
         x_err = g.convert(a[0], fw, str)[1]
@@ -295,12 +351,32 @@ def angle_argument(g, j):
     return (lambda v: g.convert(j, f, v)[0]), f
 
 
-def sincos_option(g, k):
-    """The one rmc_fx_sincos call of an angle (shared by its sin and cos nodes): errors of node k's value."""
-    n, fo = g.ns[k], g.fr[k]
-    j = n.args[0]
-    spec = KERNELS["sincos"]
-    f = min(g.fr[j], 31)
+def sincos_groups(g):
+    """{angle node: [its sin and cos nodes]}: one kernel call per angle."""
+    out = {}
+    for k, n in enumerate(g.ns):
+        if n.op in ("sin", "cos"):
+            out.setdefault(n.args[0], []).append(k)
+    return out
+
+
+def sincos_options(g, nodes):
+    """The Options of one angle's sin/cos call (its nodes: the angle's sin and cos nodes), cheapest first; each
+    charges the kernel's error to every node it feeds. emit(v, name) gives the call's statements."""
+    j = g.ns[nodes[0]].args[0]
+    arg, f = angle_argument(g, j)
     bam = 2 * math.pi * BAM_ERROR_TURNS + BAM_ERROR_REL * g.magnitude(j) + g.convert(j, f, str)[1]
-    own = spec["error"] + bam + (lsb(fo) / 2 if fo < spec["out_frac"] else 0.0)
-    return Option("sincos", spec["cost"] / 2, {k: own}, None)
+    out = []
+    for kern in kernels.family("sincos"):
+        errors = {k: kern.bound.absolute + bam + (lsb(g.fr[k]) / 2 if g.fr[k] < UNIT_FRAC else 0.0) for k in nodes}
+        if out and errors[nodes[0]] >= out[-1].errors[nodes[0]]:
+            continue
+
+        def emit(v, name, kern=kern):
+            call = f"{kern.name}(rmc_fx_bam({arg(v)}, {f}))"
+            if kern.returns == "uint64_t":
+                return [f"const uint64_t {name} = {call};"], f"rmc_fx_sin_of({name})", f"rmc_fx_cos_of({name})"
+            call = call[:-1] + f", &{name}_s, &{name}_c)"
+            return [f"int32_t {name}_s, {name}_c;", f"{call};"], f"{name}_s", f"{name}_c"
+        out.append(Option(kern.name, kern.cost(), errors, emit))
+    return out

@@ -260,10 +260,11 @@ def _compare_rows(g, values):
 # ---------------------------------------------------------------- allocation
 def _choices(g):
     """Per node: its Options (an empty list where there is nothing to choose or charge)."""
+    first = {nodes[0]: nodes for nodes in arith.sincos_groups(g).values()}  # one call per angle: its first node
     out = []
     for k, n in enumerate(g.ns):
         if n.op in ("sin", "cos"):
-            out.append([arith.sincos_option(g, k)])
+            out.append(arith.sincos_options(g, first[k]) if k in first else [])
         elif n.op in ("input", "const", "output"):
             out.append([])
         else:

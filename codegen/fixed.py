@@ -102,12 +102,11 @@ def node_statements(p):
         if op == "const":
             continue  # a literal where it is used (at the format its user needs)
         if op in ("sin", "cos"):
-            if a[0] not in sincos:
-                sincos[a[0]] = k
-                arg, f_arg = arith.angle_argument(g, a[0])
-                yield f"int32_t s{k}, c{k};"
-                yield f"rmc_fx_sincos(rmc_fx_bam({arg(v)}, {f_arg}), &s{k}, &c{k});"
-            e = _cvt(f"{'s' if op == 'sin' else 'c'}{sincos[a[0]]}", fo - 30)
+            if a[0] not in sincos:  # the angle's first sin/cos node holds the call's Option
+                lines, sin, cos = p.chosen[k].emit(v, f"sc{k}")
+                sincos[a[0]] = {"sin": sin, "cos": cos}
+                yield from lines
+            e = _cvt(sincos[a[0]][op], fo - arith.UNIT_FRAC)
         else:
             e = p.chosen[k].emit(v)
         yield f"const int32_t v{k} = {e};"

@@ -313,16 +313,21 @@ RMC_FX_INLINE int32_t rmc_fx_sub32s(int32_t a, int32_t b, uint32_t *sat)
     return rmc_fx_i32(r);
 }
 
-/* round(a b / 2^s) for 32 <= s <= 62 from three 16x16 products: with a = ah 2^16 + al, b = bh 2^16 + bl (ah, bh
- * signed, al, bl unsigned), top = ah bh + floor((ah bl + al bh) / 2^16) satisfies top <= a b / 2^32 < top + 2 (al bl
- * and the floor are dropped), so top + 1 is within 1 of a b / 2^32: the result is within 2^(32-s) + 1/2 LSB of the
- * exact rounding. |top| < 2^30 + 2^16: never saturates. */
+/* round(a b / 2^s) for 32 <= s <= 62 from three 16x16 products, all in 32 bits: with a = ah 2^16 + al,
+ * b = bh 2^16 + bl (ah, bh signed, al, bl unsigned, each partial product fits int32),
+ * top = ah bh + floor(ah bl / 2^16) + floor(al bh / 2^16) satisfies top <= a b / 2^32 < top + 3 (the two floors and
+ * al bl dropped), so top + 1 is within 2 of a b / 2^32: the result is within 2^(33-s) + 1/2 LSB of the exact
+ * rounding (2 LSB at s = 32). |top| < 2^30 + 2^16: never saturates. On ARMv6-M the halves are kept opaque so that a
+ * constant operand is loaded and multiplied (GCC would expand it into shifts and adds). */
 RMC_FX_INLINE int32_t rmc_fx_mul3(int32_t a, int32_t b, unsigned s)
 {
-    const int32_t ah = rmc_fx_asr32(a, 16u), bh = rmc_fx_asr32(b, 16u);
-    const int32_t al = (int32_t)((uint32_t)a & 0xFFFFu), bl = (int32_t)((uint32_t)b & 0xFFFFu);
-    const int64_t mid = (int64_t)(ah * bl) + (int64_t)(al * bh);  /* each product fits int32 */
-    const int32_t top = ah * bh + (int32_t)rmc_fx_asr64(mid, 16u) + 1;
+    int32_t ah = rmc_fx_asr32(a, 16u), bh = rmc_fx_asr32(b, 16u);
+    int32_t al = (int32_t)((uint32_t)a & 0xFFFFu), bl = (int32_t)((uint32_t)b & 0xFFFFu);
+    int32_t top;
+#if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
+    __asm__("" : "+l"(bh), "+l"(bl));
+#endif
+    top = ah * bh + rmc_fx_asr32(ah * bl, 16u) + rmc_fx_asr32(al * bh, 16u) + 1;
     if (s == 32u) return top;
     return rmc_fx_asr32(top, s - 32u) + (int32_t)(((uint32_t)top >> (s - 33u)) & 1u);
 }

@@ -113,13 +113,13 @@ int main(int argc, char **argv)
     }
     report("rmc_fx_shl", e, "LSB vs exact", n, 0);
 
-    /* 3-MULS product, shifts 32..62: error / (1 at s = 32, else 2^(32-s) + 1/2) */
+    /* 3-MULS product, shifts 32..62: error / (2 at s = 32, else 2^(33-s) + 1/2) */
     e = 0;
     for (k = 0; k < n; ++k) {
         int32_t a = any_i32(k), b = second_i32(k);
         unsigned s = 32u + (unsigned)(k % 31);
         double exact = (double)((i128)a * b) / ldexp(1.0, (int)s);
-        double bound = s == 32u ? 1.0 : ldexp(1.0, 32 - (int)s) + 0.5;
+        double bound = s == 32u ? 2.0 : ldexp(1.0, 33 - (int)s) + 0.5;
         double d = fabs((double)rmc_fx_mul3(a, b, s) - exact) / bound;
         if (d > e) e = d;
     }
