@@ -43,6 +43,35 @@ def nodes(f):
     return out
 
 
+def _is_const(ns, j, value):
+    return ns[j].op == "const" and abs(ns[j].value - value) <= 1e-15 * abs(value)
+
+
+def wrapped(ns, k):
+    """x if node k is the model's wrap of x, x - 2 pi ceil((x - pi) / (2 pi)) (model/ops.py), else None."""
+    n = ns[k]
+    if n.op != "sub":
+        return None
+    x, p = n.args
+    if ns[p].op != "mul":
+        return None
+    c2, c = ns[p].args if _is_const(ns, ns[p].args[0], 2 * math.pi) else ns[p].args[::-1]
+    if not _is_const(ns, c2, 2 * math.pi) or ns[c].op != "ceil":
+        return None
+    m = ns[ns[c].args[0]]  # (x - pi) / (2 pi), or times its reciprocal
+    if m.op == "div" and _is_const(ns, m.args[1], 2 * math.pi):
+        d = m.args[0]
+    elif m.op == "mul" and (_is_const(ns, m.args[0], 0.5 / math.pi) or _is_const(ns, m.args[1], 0.5 / math.pi)):
+        d = m.args[1] if _is_const(ns, m.args[0], 0.5 / math.pi) else m.args[0]
+    else:
+        return None
+    if ns[d].op != "sub":
+        return None
+    if ns[d].args[0] != x or not _is_const(ns, ns[d].args[1], math.pi):
+        return None
+    return x
+
+
 def op_histogram(ns):
     """Count of each op, for cost reports."""
     h = {}
