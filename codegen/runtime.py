@@ -1,9 +1,10 @@
-"""The fixed-point runtime (codegen/runtime/): which of its sources a generated step needs, and its version.
+"""The runtime (codegen/runtime/): which of its files a generated step needs, and its version.
 
-One feature per source file; a step gets the header, rmc_fx_core.c and the files of the functions it calls (and
-what those call). The version is a digest of every runtime file with the version line as shipped; rmc codegen
-stamps it into the copied header and into the generated header, and the generated step compiles only against a
-runtime header of the same version.
+Fixed point: one feature per source file; a step gets the header, rmc_fx_core.c and the files of the functions it
+calls (and what those call). Float (f32): the header-only kernels of rmc_f32_math.h, all static inline; the
+kernels a step can call are the header's rmc_f32_<name> functions. The version is a digest of every runtime file
+with the version lines as shipped; rmc codegen stamps it into the copied headers and the generated step compiles
+only against a runtime header of the same version.
 """
 from functools import lru_cache
 import hashlib
@@ -21,14 +22,17 @@ SOURCES = {
     "rmc_fx_atan2.c": (("atan2", "acos", "asin"), ("rmc_fx_sqrt.c",)),
     "rmc_fx_limit.c": (("limit",), ()),
 }
-VERSION_LINE = re.compile(r"^#define RMC_FX_RUNTIME_VERSION .*$", re.M)
 UNSTAMPED = "#define RMC_FX_RUNTIME_VERSION 0x00000000u /* stamped by rmc codegen */"
+F32_HEADER = "rmc_f32_math.h"
+F32_UNSTAMPED = "#define RMC_F32_MATH_VERSION 0x00000000u /* stamped by rmc codegen */"
+F32_VERSION_MACRO = "RMC_F32_MATH_VERSION"
 
 
 @lru_cache(maxsize=None)
 def _texts():
-    texts = {name: (DIR / name).read_text() for name in (HEADER,) + tuple(SOURCES)}
+    texts = {name: (DIR / name).read_text() for name in (HEADER, F32_HEADER) + tuple(SOURCES)}
     assert UNSTAMPED in texts[HEADER], "the runtime header's version line is stamped by rmc codegen only"
+    assert F32_UNSTAMPED in texts[F32_HEADER], "the float kernels' version line is stamped by rmc codegen only"
     return texts
 
 
@@ -62,6 +66,18 @@ def files_for(source_text):
     out = {HEADER: texts[HEADER].replace(UNSTAMPED, f"#define RMC_FX_RUNTIME_VERSION {version_literal()}")}
     out.update({name: texts[name] for name in needed(source_text)})
     return out
+
+
+@lru_cache(maxsize=None)
+def f32_kernels():
+    """Names of the float kernels (rmc_f32_<name> in rmc_f32_math.h): what a float step may call instead of libm."""
+    return frozenset(re.findall(r"^static inline \w+ rmc_f32_(\w+)\(", _texts()[F32_HEADER], re.M))
+
+
+def f32_files():
+    """{name: text} of the stamped float kernel header."""
+    return {F32_HEADER: _texts()[F32_HEADER].replace(F32_UNSTAMPED,
+                                                      f"#define {F32_VERSION_MACRO} {version_literal()}")}
 
 
 def all_files():
