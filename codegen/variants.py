@@ -14,6 +14,8 @@ class Variant:
     suffix: str = ""     # literal suffix
     fn: str = ""         # libm suffix: "" for double, "f" for float
     cflags: tuple = ()   # extra warnings the strict host build must pass with
+    kernels: bool = False  # calls the inline kernels of codegen/runtime/rmc_<name>_math.h instead of libm
+    reciprocals: bool = False  # x / c as x * (1 / c); a denominator of several divisions inverted once
 
     @property
     def fixed(self):
@@ -46,7 +48,8 @@ class Variant:
 
 VARIANTS = {
     "f64": Variant("f64", "double", "double", 17, "", ""),
-    "f32": Variant("f32", "float", "float", 9, "f", "f", ("-Wdouble-promotion",)),
+    "f32": Variant("f32", "float", "float", 9, "f", "f", ("-Wdouble-promotion",), kernels=True,
+                   reciprocals=True),
     "fx": Variant("fx", "fixed", "int32_t"),
 }
 NAMES = tuple(VARIANTS) + tuple(v.alias for v in VARIANTS.values())
