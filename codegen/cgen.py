@@ -75,7 +75,7 @@ def _destination(law, f, n):
     target = law.bind_out[f.name_out(n.output[0])]
     row = f.sparsity_out(n.output[0]).row()[n.output[1]]
     size = f.size1_out(n.output[0]) * f.size2_out(n.output[0])
-    dest = {"out": lambda: f"r->{target[1]}", "next": lambda: f"r->next_{target[1]}",
+    dest = {"out": lambda: f"out->{target[1]}", "next": lambda: f"r->next_{target[1]}",
             "status": lambda: "r->flags"}[target[0]]()
     return dest + (f"[{row}]" if size > 1 else "")
 
@@ -169,7 +169,7 @@ def _elements(fl, name):
 
 def _result_elements(law):
     """What compute() writes: every output and next-state element, and the flags when the law has them."""
-    out = [e for fl in law.outputs for e in _elements(fl, f"r->{fl.name}")]
+    out = [e for fl in law.outputs for e in _elements(fl, f"out->{fl.name}")]
     out += [e for fl in law.next_state() for e in _elements(fl, f"r->next_{fl.name}")]
     return out + (["r->flags"] if ("status",) in law.bind_out.values() else [])
 
@@ -199,8 +199,7 @@ def domain_arrays(law, v):
 
 
 def result_struct(law, v):
-    yield "struct result {  /* everything one step computes, before it is checked */"
-    yield from (f"    {cheader.decl(fl, v.ctype)}" for fl in law.outputs)
+    yield "struct result {  /* what one step computes beside its outputs, kept until they are checked */"
     yield from (f"    {cheader.decl(fl, v.ctype, 'next_')}" for fl in law.next_state())
     if ("status",) in law.bind_out.values():
         yield f"    {v.ctype} flags;"
@@ -276,11 +275,13 @@ def check_function(law, v, robot):
 
 
 def compute_function(law, v, f):
+    """The graph: the outputs into out (a refused step overwrites them with the safe command), the rest into r."""
     p = prefix(law, v)
     body, hist = step_body(law, v, f)
     if not any("s->" in line for line in body):
         body = ["(void)s;"] + body
-    yield from _block(f"static void compute(const {p}_input *in, const {p}_state *s, struct result *r)", body)
+    yield from _block(f"static void compute(const {p}_input *in, const {p}_state *s, {p}_output *out, "
+                      "struct result *r)", body)
 
 
 def result_status_function(law, v):
@@ -315,20 +316,20 @@ def limit_function(law, v):
     cmd, others = law.limited[0], law.limited[1:]
     n = law.field(cmd).length
     name, one = cmd.upper(), v.literal(1.0)
-    over = [f"fabs{v.fn}(r->{cmd}[{k}]) > {name}_LIMIT[{k}]" for k in range(n)]
+    over = [f"fabs{v.fn}(out->{cmd}[{k}]) > {name}_LIMIT[{k}]" for k in range(n)]
     body = [f"{v.ctype} ratio = {v.literal(0.0)}, scale;", "int k;",
             "if (!(" + " ||\n      ".join(over) + ")) {", "    return 0u;  /* within the limits: no ratio above 1 */",
             "}", f"for (k = 0; k < {n}; k++) {{",
-            f"    const {v.ctype} q = fabs{v.fn}(r->{cmd}[k]) / {name}_LIMIT[k];",
+            f"    const {v.ctype} q = fabs{v.fn}(out->{cmd}[k]) / {name}_LIMIT[k];",
             "    ratio = q > ratio ? q : ratio;", "}", f"if (!(ratio > {one})) {{", "    return 0u;", "}",
             f"scale = {one} / ratio;"]
     for other in others:
-        body += [f"for (k = 0; k < {law.field(other).length}; k++) {{", f"    r->{other}[k] *= scale;", "}"]
-    body += [f"for (k = 0; k < {n}; k++) {{", f"    const {v.ctype} x = r->{cmd}[k] * scale;",
-             f"    r->{cmd}[k] = x > {name}_LIMIT[k] ? {name}_LIMIT[k] : (x < -{name}_LIMIT[k] ? -{name}_LIMIT[k] : x);",
+        body += [f"for (k = 0; k < {law.field(other).length}; k++) {{", f"    out->{other}[k] *= scale;", "}"]
+    body += [f"for (k = 0; k < {n}; k++) {{", f"    const {v.ctype} x = out->{cmd}[k] * scale;",
+             f"    out->{cmd}[k] = x > {name}_LIMIT[k] ? {name}_LIMIT[k] : (x < -{name}_LIMIT[k] ? -{name}_LIMIT[k] : x);",
              "}", "return RMC_STATUS_LIMITED;"]
     yield "/* RMC_STATUS_LIMITED when the command was over an actuator limit (scaled as a whole, direction kept) */"
-    yield from _block("static uint32_t limit_command(struct result *r)", body)
+    yield from _block(f"static uint32_t limit_command({prefix(law, v)}_output *out)", body)
 
 
 def refuse_function(law, v):
@@ -349,10 +350,9 @@ def step_function(law, v):
     assert not CHECK_BITS & ~SAFE_BITS, "check() refuses with safe-command bits only"
     body = ["struct result r;", "uint32_t status;", "if (in == 0 || s == 0 || out == 0) {",
             "    return RMC_STATUS_BAD_STATE;", "}", "status = check(in, s);", "if (status != 0u) {",
-            "    return refuse(in, s, out, status);", "}", "compute(in, s, &r);", "status = result_status(&r);",
+            "    return refuse(in, s, out, status);", "}", "compute(in, s, out, &r);", "status = result_status(&r);",
             f"if (status & 0x{SAFE_BITS:03x}u) {{  /* the bits that call for the safe command */",
-            "    return refuse(in, s, out, status);", "}", "status |= limit_command(&r);"]
-    body += [f"out->{e} = r.{e};" for fl in law.outputs for e in _elements(fl, fl.name)]
+            "    return refuse(in, s, out, status);", "}", "status |= limit_command(out);"]
     body += [f"s->{e} = r.next_{e};" for fl in law.next_state() for e in _elements(fl, fl.name)]
     body.append("return status;")
     yield from _block(f"uint32_t {p}_step(const {p}_input *in, {p}_state *s, {p}_output *out)", body)
