@@ -1,6 +1,8 @@
 """The short README of a generated folder (codegen/folder.py), written from the controller's contract."""
 from rmc.model.contract import SAFE_BITS, STATUS_BITS
 
+from . import runtime
+
 WHAT_TO_DO = {
     "UNREACHABLE": "the target is outside the arm's workspace: the command is zero; replan the trajectory",
     "HEADING_HELD": "informational: the planar speed is near zero and the heading is held",
@@ -23,6 +25,8 @@ def _files(ctrl):
              (", FRAC_BITS scalings" if ctrl.variant.fixed else "")), (f"{p}.c", "the step")]
     if ctrl.variant.fixed:
         rows.append(("rmc_fx_runtime.h, rmc_fx_*.c", "the integer runtime the step calls (versioned with it)"))
+    if ctrl.variant.kernels:
+        rows.append((runtime.F32_HEADER, "the inline float kernels the step calls instead of libm (versioned with it)"))
     rows += [(f"{p}.cmake", f"static library target `{p}` (C99) and the example target"),
              ("CMakeLists.txt", "includes every rmc_*.cmake here (`add_subdirectory` this folder)"),
              (f"rmc_example_{ctrl.law.name}_{ctrl.variant.name}.c", "runs the golden vectors, prints PASS or FAIL"),

@@ -3,9 +3,9 @@
 Every step's inputs and outputs, in the target's own numbers, are recorded. Given `host`, a factory that builds the
 same generated controller for the host from its codegen.controller.Controller (rmc.host.ccontroller.CController
 has the interface: set_raw_state, call_raw), the host build is then fed exactly those inputs from the same initial
-state, and `bit_exact` says whether every output number and status word is the same, every step (fixed point is
-expected to be; float variants need not be: newlib's and glibc's libm differ). The tracking errors are those
-`rmc simulate` prints.
+state, and `bit_exact` says whether every output number and status word is the same, every step (fixed point and
+f32 are expected to be: f32 calls no libm but sqrtf; f64 need not be: newlib's and glibc's libm differ). The
+tracking errors are those `rmc simulate` prints.
 """
 import numpy as np
 

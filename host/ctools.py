@@ -2,7 +2,8 @@
 sanitizer harnesses (host/fuzz.py, host/c/fx_runtime_check.c), Cortex-M objects, symbol tables and sizes.
 
 `python -m rmc.host.ctools fuzz N SEED [ROBOT]` runs the sanitizer fuzz of every law x variant of the registry
-(make fuzz); `python -m rmc.host.ctools runtime N` the fixed-point runtime's accuracy check.
+(make fuzz); `python -m rmc.host.ctools runtime N` the fixed-point runtime's accuracy check; `python -m
+rmc.host.ctools f32 N|all` the float kernels' (every float of each range with all).
 """
 import hashlib
 import json
@@ -130,6 +131,20 @@ def runtime_check(n=200000):
     return [json.loads(line) for line in r.stdout.splitlines() if line.strip()], r.returncode, r.stderr
 
 
+def f32_math_check(n=1000000):
+    """Per-kernel accuracy records of the float kernels against double libm (host/c/f32_math_check.c, strict
+    build); n inputs per kernel, or "all": every float of each range. (records, exit status, stderr)."""
+    files = {**runtime.f32_files(), "f32_math_check.c": (HARNESS / "f32_math_check.c").read_text()}
+    src = folder(files, "f32_math_check")
+    exe = src / "check"
+    r = build_executable(["gcc"] + STRICT + ["-Wconversion", "-Wdouble-promotion", "-O2", "-ffp-contract=off",
+                                            f"-I{src}", src / "f32_math_check.c", "-lm"], exe)
+    if r.returncode:
+        raise RuntimeError(f"build of the float kernel check failed:\n{r.stderr}")
+    r = run([exe, n])
+    return [json.loads(line) for line in r.stdout.splitlines() if line.strip()], r.returncode, r.stderr
+
+
 def fuzz_all(n, seed, robot):
     """The fuzz of every law x variant of the registry; (law, variant, summary, exit status, stderr) each."""
     from rmc.model import contract
@@ -138,11 +153,15 @@ def fuzz_all(n, seed, robot):
             yield (law, v) + fuzz(codegen.generate(law, v, robot), n, seed)
 
 
-USAGE = "usage: python -m rmc.host.ctools fuzz N SEED [ROBOT] | runtime N"
+USAGE = "usage: python -m rmc.host.ctools fuzz N SEED [ROBOT] | runtime N | f32 N|all"
 
 
 def main(argv):
     from rmc.model import robot as robots
+    if argv[:1] == ["f32"] and len(argv) == 2 and (argv[1].isdigit() or argv[1] == "all"):
+        records, rc, err = f32_math_check(argv[1])
+        print(json.dumps(records, indent=1))
+        return rc
     if len(argv) < 2 or argv[0] not in ("fuzz", "runtime") or not argv[1].isdigit():
         print(USAGE, file=sys.stderr)
         return 2

@@ -8,17 +8,21 @@ import pytest
 from conftest import JR2
 from rmc.codegen import controller, golden
 from rmc.host import ccontroller
-from rmc.model import contract, laws, resolve as los
+from rmc.model import contract, kinematics, laws, resolve as los
 from rmc.model.contract import STATUS
 
 ALL = [(law, v) for law in contract.C_LAWS for v in contract.law(law).variants]
 FLOAT = [(law, v) for law, v in ALL if v != "fx"]
 RESOLVED = [(law, v) for law, v in FLOAT if law != "pinv"]
 
-# Not reached (reported, bound not loosened): the difference feedforward multiplies the float rounding of eta_d
-# (up to 1.4e-6 rad, at q5 from acos) by 1.5 * rate = 300, so xi and kappa miss the f32 golden tolerance; eta_d,
-# the state and the status are within it (test_resolved_fd_f32_golden_apart_from_the_rates).
-FD_F32_RATES = pytest.mark.xfail(strict=True, reason="resolved_fd f32: xi, kappa beyond the f32 golden tolerance")
+# Not reached (reported, bound not loosened): the difference feedforward multiplies the absolute float rounding of
+# eta_d by 1.5 * rate = 300, and kappa takes up to 33 times that through the wheel allocation. Rounding the exact
+# eta_d to float, and nothing else, already puts kappa beyond the f32 tolerance
+# (test_resolved_fd_f32_kappa_tolerance_is_below_the_float_floor), so no float step can pass; xi misses too, by
+# q5's float error (up to 1.6e-6 rad: acos((p_x s1 - p_y c1 - d4) / d6) amplifies q1's rounding 5.5 / |sin q5|
+# times). eta_d, the state and the status are within it (test_resolved_fd_f32_golden_apart_from_the_rates).
+FD_F32_RATES = pytest.mark.xfail(strict=True, reason="resolved_fd f32: xi, kappa beyond the f32 golden tolerance "
+                                                     "(below the float floor for kappa)")
 GOLDEN_CASES = [pytest.param(law, v, marks=FD_F32_RATES) if (law, v) == ("resolved_fd", "f32") else (law, v)
                 for law, v in ALL]
 
@@ -74,6 +78,29 @@ def test_resolved_fd_f32_golden_apart_from_the_rates():
     worst, _ = golden_worst("resolved_fd", "f32", fields=("eta_d",))
     print(f"resolved_fd f32 eta_d and state: worst element at {worst:.3g} of the tolerance")
     assert worst <= 1.0
+
+
+def test_resolved_fd_f32_kappa_tolerance_is_below_the_float_floor():
+    """Why FD_F32_RATES stays: on some golden vectors the change of kappa that rounding the reference's exact eta_d
+    to float causes through the feedforward (weight times rate, J1^T, the wheel allocation) alone exceeds the f32
+    tolerance on kappa. A float step has no more exact eta_d than that."""
+    ctrl = controller.generate("resolved_fd", "f32", JR2)
+    law, tol = ctrl.law, ctrl.tolerance()["kappa"]
+    _, X, Y = golden.parse(golden.text(law, JR2))
+    ins, outs = golden.columns(law)
+    A = kinematics.allocation_matrix(JR2)
+    worst = 0.0
+    for x, y in zip(X, Y):
+        xin, want = golden.split(ins, x), golden.split(outs, y)
+        if int(want["status"]) & ~(STATUS["HEADING_HELD"] | STATUS["WRIST_SINGULAR"]) or xin["ff_count"] < 0.5:
+            continue
+        weight = (1.5 if xin["ff_count"] > 1.5 else 1.0) * law.rate
+        d = weight * (np.asarray(np.float32(want["eta_d"]), dtype=float) - want["eta_d"])
+        c, s = math.cos(xin["eta"][2]), math.sin(xin["eta"][2])
+        dxi = np.concatenate([[c * d[0] + s * d[1], -s * d[0] + c * d[1]], d[2:]])
+        worst = max(worst, float(np.max(np.abs(A @ dxi) / (tol.atol + tol.rtol * np.abs(want["kappa"])))))
+    print(f"kappa moved by eta_d's float rounding alone: {worst:.3g} of the f32 tolerance")
+    assert worst > 1.0
 
 
 @pytest.mark.parametrize("law,v", ALL)

@@ -21,6 +21,7 @@ STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wconversion"
 M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-O2"]
 DOUBLE_LIBM = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "hypot", "fabs", "ceil", "floor",
                "fmin", "fmax", "exp", "log", "pow", "fmod", "copysign", "sincos"}
+F32_LIBM = {"sqrtf"}  # f32 calls the inline kernels of rmc_f32_math.h for the rest (tests/test_f32_math.py)
 needs_arm = pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None,
                                reason="arm-none-eabi-gcc missing (make test installs it)")
 
@@ -44,7 +45,7 @@ def test_strict_host_build_and_only_prefixed_exports(tmp_path, law, v):
     assert own == sorted([f"{name}_init", f"{name}_step"])
     assert [s for s in exported if not s.startswith(f"{name}_") and not s.startswith("rmc_fx_")] == []
     undefined = {s for o in objs for s in symbols("nm", o, "-u")} - set(exported)
-    allowed = set() if v == "fx" else DOUBLE_LIBM if v == "f64" else {s + "f" for s in DOUBLE_LIBM}
+    allowed = set() if v == "fx" else DOUBLE_LIBM if v == "f64" else F32_LIBM
     assert undefined <= allowed, undefined - allowed
     source, header = ctrl.files[f"{name}.c"], ctrl.files[f"{name}.h"]
     assert re.findall(r"#include <([^>]+)>", source) == ([] if v == "fx" else ["math.h"])
@@ -70,13 +71,12 @@ def test_float_build_catches_double_promotion(tmp_path):
 
 @needs_arm
 @pytest.mark.parametrize("law", [law for law, v in FLOAT if v == "f32"])
-def test_cortex_m4f_float_object_has_no_double_arithmetic(tmp_path, law):
+def test_cortex_m4f_float_object_has_no_double_arithmetic_and_no_libm_but_sqrtf(tmp_path, law):
     ctrl = controller.generate(law, "f32", JR2)
     (obj,) = ctools.objects(ctrl, tmp_path, flags_of("f32") + M4, cc=("arm-none-eabi-gcc",))
     undefined = set(symbols("arm-none-eabi-nm", obj, "-u"))
     assert not [s for s in undefined if s.startswith("__aeabi_d")]
-    assert not undefined & DOUBLE_LIBM
-    assert undefined <= {s + "f" for s in DOUBLE_LIBM}, undefined
+    assert undefined <= F32_LIBM, undefined  # no sinf, ceilf, fminf, __fpclassifyf, ...
     size = ctools.sizes([obj])[obj.name]
     assert size["text"] > 0 and size["data"] == 0 and size["bss"] == 0  # no static data: re-entrant
 

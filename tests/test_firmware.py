@@ -275,6 +275,17 @@ def test_pil_json_short_run(monkeypatch):
         assert r["statuses"] == [0] and "pil cortex-m3" in p.stderr
 
 
+@pytest.mark.parametrize("cpu,law", [("cortex-m4f", law) for law in ("resolved", "resolved_fd", "pinv")]
+                         + [("cortex-m0plus", "resolved")])
+def test_pil_float_is_bit_exact_with_the_host_build(cpu, law, monkeypatch):
+    """f32 calls no libm but sqrtf (correctly rounded everywhere): the host build and the target agree bit for bit,
+    on the M4F's FPU and in the M0+'s soft float."""
+    monkeypatch.delenv(build.SOURCES_ENV, raising=False)
+    r = pil.run(cpu, T.SHAPES["eight"], JR2, law, variant="float", duration=0.25 if cpu == "cortex-m4f" else 0.1,
+                host=CController)
+    assert r["steps"] >= 20 and r["bit_exact"], r
+
+
 @pytest.mark.parametrize("robot", [p for p in PRESETS if p != "jr2"][:2])
 def test_pil_fixed_m0plus_is_bit_exact_on_other_presets(robot, monkeypatch):
     monkeypatch.delenv(build.SOURCES_ENV, raising=False)

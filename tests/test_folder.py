@@ -18,8 +18,8 @@ ALL = [(law, v) for law in contract.C_LAWS for v in contract.law(law).variants]
 STRICT = "-std=c99 -Wall -Wextra -Wpedantic -Wconversion -Werror"
 needs_cmake = pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake missing (make test installs it)")
 needs_arm = pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="arm-none-eabi-gcc missing")
-# resolved_fd f32 misses the f32 golden tolerance on xi and kappa (tests/test_ccontroller.py, FD_F32_RATES): its
-# example reports FAIL, and that is what it must do
+# resolved_fd f32 misses the f32 golden tolerance on xi and kappa, below the float floor for kappa
+# (tests/test_ccontroller.py, FD_F32_RATES): its example reports FAIL, and that is what it must do
 EXAMPLES = [pytest.param(law, v, marks=pytest.mark.xfail(strict=True, reason="resolved_fd f32: xi/kappa outside "
                                                           "the f32 golden tolerance"))
             if (law, v) == ("resolved_fd", "f32") else (law, v) for law, v in ALL]
@@ -136,16 +136,18 @@ def test_two_controllers_share_a_folder(tmp_path):
         assert r.returncode == 0 and "PASS" in r.stdout
 
 
-def test_a_mismatched_runtime_stops_the_build(tmp_path):
-    out, _ = generated(tmp_path, "resolved", "fx")
-    header = out / "rmc_fx_runtime.h"
-    text = header.read_text()
+@pytest.mark.parametrize("v,header,macro", [("fx", "rmc_fx_runtime.h", "RMC_FX_RUNTIME_VERSION"),
+                                             ("f32", "rmc_f32_math.h", "RMC_F32_MATH_VERSION")])
+def test_a_mismatched_runtime_stops_the_build(tmp_path, v, header, macro):
     import re
-    header.write_text(re.sub(r"#define RMC_FX_RUNTIME_VERSION 0x[0-9a-f]{8}u", "#define RMC_FX_RUNTIME_VERSION 0x1u",
-                             text))
-    r = subprocess.run(["gcc", "-std=c99", "-c", str(out / "rmc_resolved_fx.c"), "-o", str(tmp_path / "x.o")],
+    out, _ = generated(tmp_path, "resolved", v)
+    path = out / header
+    text = path.read_text()
+    assert re.search(rf"#define {macro} 0x[0-9a-f]{{8}}u", text)
+    path.write_text(re.sub(rf"#define {macro} 0x[0-9a-f]{{8}}u", f"#define {macro} 0x1u", text))
+    r = subprocess.run(["gcc", "-std=c99", "-c", str(out / f"rmc_resolved_{v}.c"), "-o", str(tmp_path / "x.o")],
                        capture_output=True, text=True)
-    assert r.returncode != 0 and "is not the runtime" in r.stderr
+    assert r.returncode != 0 and f"{header} is not the" in r.stderr
 
 
 @needs_cmake

@@ -2,12 +2,14 @@
  * cosf, atan2f, acosf, asinf, ceilf, fminf, fmaxf and isfinite (newlib's isfinite calls __fpclassifyf).
  *
  * Header only: every kernel is static inline, so a step carries its own copy and exports nothing. Plain C99
- * float arithmetic, no double, no table: the same source gives the same bits on every IEEE single-precision
- * target when no multiply-add is contracted (GCC in ISO C mode, -std=c99, does not contract; clang is told so
- * below). Polynomials: near-minimax fits (Lawson's algorithm, bench/f32_kernel_fit.py), coefficients rounded to
- * float. Each RMC_F32_<KERNEL>_MAX_ERR is the bound the host check (host/c/f32_math_check.c, tests/test_f32_math.py)
- * holds the kernel to against double libm, over at least 10^6 inputs of its stated range; outside the range a
- * kernel returns NaN (the step then reports RMC_STATUS_NONFINITE_RESULT).
+ * float arithmetic, no double, no table, no libm but sqrtf (correctly rounded everywhere): the same source gives
+ * the same bits on every IEEE single-precision target when no multiply-add is contracted (GCC in ISO C mode,
+ * -std=c99, does not contract; clang is told so below). Polynomials: near-minimax fits (bench/f32_kernel_fit.py),
+ * coefficients rounded to float. RMC_F32_<KERNEL>_MAX_ERR is the bound host/c/f32_math_check.c holds a kernel to
+ * against double libm over its range (tests/test_f32_math.py: 10^6 inputs each, every float of the range in the
+ * slow test). NaN or an infinity in gives NaN out; a finite argument outside a kernel's range gives an unspecified
+ * value (the generated steps never pass one: tests/test_f32_math.py bounds every argument over the declared domain
+ * by interval arithmetic).
  */
 #ifndef RMC_F32_MATH_H
 #define RMC_F32_MATH_H
@@ -21,7 +23,7 @@
 #pragma STDC FP_CONTRACT OFF
 #endif
 
-#define RMC_F32_TRIG_RANGE 256.0f     /* |x| of sincos and wrap: every angle of the declared domains, 8x over */
+#define RMC_F32_TRIG_RANGE 256.0f     /* |x| of sincos and wrap (the generated steps pass at most 35) */
 #define RMC_F32_SINCOS_MAX_ERR 1.2e-7 /* absolute, sin and cos */
 #define RMC_F32_WRAP_MAX_ERR 1.3e-7   /* absolute, against x - 2 pi k in exact arithmetic */
 #define RMC_F32_ATAN2_MAX_ERR 2.0e-7  /* absolute, any finite (y, x) */

@@ -206,12 +206,12 @@ int main(int argc, char **argv)
                                                        : (float)(2 * uniform() - 1), &w);
     report("asin", &w, RMC_F32_ASIN_MAX_ERR);
 
-    /* out of range: NaN; the exact kernels exactly as C99 */
+    /* NaN and infinities give NaN; the exact kernels exactly as C99 */
     if (!isnan(rmc_f32_sincos(INFINITY).s) || !isnan(rmc_f32_wrap(-INFINITY)) || !isnan(rmc_f32_wrap(NAN))
         || !isnan(rmc_f32_acos(1.0000001f)) || !isnan(rmc_f32_asin(-2.0f)) || !isnan(rmc_f32_atan2(NAN, 1.0f)))
-        fail("NaN out of range", 0.0f, 0.0f, 0.0);
+        fail("NaN or inf in, NaN out", 0.0f, 0.0f, 0.0);
     memset(&w, 0, sizeof w);
-    for (k = 0; k < n; k++) {
+    for (k = 0; w.n < n; k++) {
         const float x = k < 121 ? specials[k % 11] : bits((uint32_t)next_u64());
         const float y = k < 121 ? specials[k / 11] : bits((uint32_t)next_u64());
         if (signaling(x) || signaling(y)) continue;  /* never the result of arithmetic; libm's fminf differs */
