@@ -2,21 +2,21 @@
 contract (model/contract.py, codegen/cheader.py).
 
 Each live node becomes one `const` local in evaluation order; constants are printed in place (exact: `%.17g`,
-or `%.9g` + `f` of the float-rounded value), so the compiler sees the graph exactly as CasADi evaluates it.
-Dead nodes (feeding only outputs the contract drops) are not emitted. f64 calls libm, as CasADi does. f32 calls the
-inline kernels of codegen/runtime/rmc_f32_math.h instead (no libm trig, ceilf, fminf or isfinite in the step): each
-angle wrap of the model (a - 2 pi ceil((a - pi) / 2 pi)) becomes one rmc_f32_wrap, the sin and cos of one angle
-one rmc_f32_sincos. Around the graph the step checks its
-inputs (finite, branch signs, gains, the declared domain), replaces a refused or failed result by the safe command
-and scales an over-limit command to the actuator limits. Output is a pure function of the law, the variant and the
-robot: no timestamps, no dict-order or set-order dependence.
+or `%.9g` + `f` of the float-rounded value). f64 evaluates the graph exactly as CasADi does, with libm. f32 calls
+the inline kernels of codegen/runtime/rmc_f32_math.h instead (no libm but sqrtf): each angle wrap of the model
+(a - 2 pi ceil((a - pi) / 2 pi)) becomes one rmc_f32_wrap, the sin and cos of one angle one rmc_f32_sincos; and it
+multiplies by reciprocals (`variant_nodes`). Dead nodes (feeding only outputs the contract drops) are not emitted.
+Around the graph the step checks its inputs (finite, branch signs, gains, the declared domain: each field's box
+first), replaces a refused or failed result by the safe command and scales an over-limit command to the actuator
+limits. Output is a pure function of the law, the variant and the robot: no timestamps, no dict-order or set-order
+dependence.
 """
 from rmc.model.contract import SAFE_BITS, STATUS
 
-CHECK_BITS = STATUS["NONFINITE_INPUT"] | STATUS["BAD_STATE"] | STATUS["OUT_OF_DOMAIN"]  # what check() can return
-
 from . import cheader, graph, runtime
 from .cheader import prefix
+
+CHECK_BITS = STATUS["NONFINITE_INPUT"] | STATUS["BAD_STATE"] | STATUS["OUT_OF_DOMAIN"]  # what check() can return
 
 UNARY_FN = {"sqrt", "sin", "cos", "tan", "asin", "acos", "atan", "fabs", "ceil", "floor", "exp", "log"}
 BINARY_FN = {"atan2": "atan2", "fmin": "fmin", "fmax": "fmax", "hypot": "hypot", "copysign": "copysign",
@@ -123,7 +123,7 @@ def variant_nodes(f, v):
 
 
 def step_body(law, v, f):
-    """Lines of `static void compute(in, s, r)`'s body, and the emitted ops' histogram."""
+    """Lines of `static void compute(in, s, out, r)`'s body, and the emitted ops' histogram."""
     ns = variant_nodes(f, v)
     out_names = [f.name_out(i) for i in range(f.n_out())]
     live = live_nodes(ns, lambda i: out_names[i] in law.bind_out)
@@ -211,8 +211,8 @@ def result_struct(law, v):
 def helpers(v):
     t = v.ctype
     yield from _block(f"static int all_finite(const {t} *x, int n)", [
-        "int k;", "for (k = 0; k < n; k++) {", f"    if (!{isfinite(v)}(x[k])) {{", "        return 0;", "    }", "}",
-        "return 1;"])
+        "int k;", "for (k = 0; k < n; k++) {", f"    if (!{isfinite(v)}(x[k])) {{", "        return 0;", "    }",
+        "}", "return 1;"])
     yield "/* lo[k] <= x[k] <= hi[k] for every k (x finite) */"
     yield from _block(f"static int within(const {t} *x, const {t} *lo, const {t} *hi, int n)", [
         "int k;", "for (k = 0; k < n; k++) {", "    if (!(x[k] >= lo[k] && x[k] <= hi[k])) {", "        return 0;",
@@ -237,7 +237,8 @@ def _box(law, fl, v, robot):
     for k, (lo, hi) in enumerate(fl.intervals(robot)):
         x = f"{where}->{fl.name}" + (f"[{k}]" if fl.size else "")
         lo, hi = v.inward(lo, hi)
-        cond = f"fabs{v.fn}({x}) <= {name}_MAX[{k}]" if lo == -hi else f"{x} >= {name}_MIN[{k}] && {x} <= {name}_MAX[{k}]"
+        cond = (f"fabs{v.fn}({x}) <= {name}_MAX[{k}]" if lo == -hi
+                else f"{x} >= {name}_MIN[{k}] && {x} <= {name}_MAX[{k}]")
         conds.append(cond + (f" && {x} > {v.literal(0.0)}" if fl.kind == "gain" and lo <= 0 else ""))
     head = "if (!("
     return [(head if k == 0 else " " * len(head)) + c + (" &&" if k < len(conds) - 1 else ")) {")
@@ -373,7 +374,8 @@ def source_text(law, v, robot):
              f"/* {sum(hist.values())} operations: " + ", ".join(f"{k} {n}" for k, n in hist.items()) + " */",
              f'#include "{p}.h"', "", "#include <math.h>", ""]
     if v.kernels:
-        lines += [f'#include "{runtime.F32_HEADER}"', f"#if {runtime.F32_VERSION_MACRO} != {runtime.version_literal()}",
+        lines += [f'#include "{runtime.F32_HEADER}"',
+                  f"#if {runtime.F32_VERSION_MACRO} != {runtime.version_literal()}",
                   f'#error "{runtime.F32_HEADER} is not the one {p}.c was generated with (regenerate both with rmc '
                   'codegen)"', "#endif", ""]
     for part in (domain_arrays(law, v), result_struct(law, v), helpers(v), init_function(law, v),
@@ -389,7 +391,7 @@ def op_counts(law, v, robot):
 
 
 def generate(law, v, robot):
-    """{file name: text} of one controller: its .c and public .h."""
+    """{file name: text} of one controller: its .c and public .h (f32: and the stamped kernel header)."""
     p = prefix(law, v)
     files = {f"{p}.h": header_text(law, v, robot), f"{p}.c": source_text(law, v, robot)}
     if v.kernels:

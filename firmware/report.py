@@ -14,7 +14,7 @@ CALIBRATION_CHECKED = ("__aeabi_fadd", "__aeabi_fmul", "__aeabi_fdiv")
 CALIBRATION_TOLERANCE = 0.20  # published figures are approximate averages from an older GCC: ratio within 1 +- 0.2
 # the project's cost goals, for the fixed-point step on the M0+ and M3 (docs/firmware.md)
 GOALS = {"m0plus_flash_os": 8192, "m0plus_ram_stack": 1024, "m0plus_cycles": 10000, "m3_cycles": 6000,
-         "pinv_ratio": 20.0}
+         "pinv_ratio": 20.0, "m4f_float_cycles": 3500}
 
 
 def _verdict(ok):
@@ -25,6 +25,11 @@ def goals(rows, robot):
     by = {(r["cpu"], r["variant"], r["law"], r["opt"]): r for r in rows
           if "cycles_max" in r and r.get("robot") == robot}
     lines = []
+    r4, p4 = by.get(("cortex-m4f", "float", "resolved", tc.OPT)), by.get(("cortex-m4f", "float", "pinv", tc.OPT))
+    if r4:
+        lines.append(f"- resolved float on M4F: cycles max {r4['cycles_max']} (goal <= {GOALS['m4f_float_cycles']}: "
+                     f"{_verdict(r4['cycles_max'] <= GOALS['m4f_float_cycles'])})"
+                     + (f"; pinv float beside it: cycles max {p4['cycles_max']}" if p4 else ""))
     pinv0 = by.get(("cortex-m0plus", "float", "pinv", tc.OPT))
     for law in FIXED_LAWS:
         fx0, fx3 = by.get(("cortex-m0plus", "fixed", law, tc.OPT)), by.get(("cortex-m3", "fixed", law, tc.OPT))
