@@ -2,7 +2,7 @@
  * cosf, atan2f, acosf, asinf, ceilf, fminf, fmaxf and isfinite (newlib's isfinite calls __fpclassifyf).
  *
  * Header only: every kernel is static inline, so a step carries its own copy and exports nothing. Plain C99
- * float arithmetic, no double, no table, no libm but sqrtf (correctly rounded everywhere): the same source gives
+ * float arithmetic, no double, no libm but sqrtf (correctly rounded everywhere): the same source gives
  * the same bits on every IEEE single-precision target when no multiply-add is contracted (GCC in ISO C mode,
  * -std=c99, does not contract; clang is told so below). Polynomials: near-minimax fits (bench/f32_kernel_fit.py),
  * coefficients rounded to float. RMC_F32_<KERNEL>_MAX_ERR is the bound host/c/f32_math_check.c holds a kernel to
@@ -128,8 +128,10 @@ static inline uint32_t rmc_f32_signbit(float x)
  * brings the angle of (|x|, |y|) to base + atan(t), |t| <= tan(pi/8), base 0, pi/4 or pi/2; an odd polynomial */
 static inline float rmc_f32_atan2(float y, float x)
 {
+    static const float hi[5] = {0.0f, RMC_F32_PIO4_HI, RMC_F32_PIO2_HI, RMC_F32_3PIO4_HI, RMC_F32_PI_HI};
+    static const float lo[5] = {0.0f, RMC_F32_PIO4_LO, RMC_F32_PIO2_LO, RMC_F32_3PIO4_LO, RMC_F32_PI_LO};
     const float ax = fabsf(x), ay = fabsf(y);
-    float t, z, p, hi, lo;
+    float t, z, p;
     int octant;
     if (ay <= 0.414213568f * ax) {
         t = ax > 0.0f ? ay / ax : 0.0f;
@@ -147,29 +149,7 @@ static inline float rmc_f32_atan2(float y, float x)
         octant = 4 - octant;
         p = -p;
     }
-    switch (octant) {
-    case 0:
-        hi = 0.0f;
-        lo = 0.0f;
-        break;
-    case 1:
-        hi = RMC_F32_PIO4_HI;
-        lo = RMC_F32_PIO4_LO;
-        break;
-    case 2:
-        hi = RMC_F32_PIO2_HI;
-        lo = RMC_F32_PIO2_LO;
-        break;
-    case 3:
-        hi = RMC_F32_3PIO4_HI;
-        lo = RMC_F32_3PIO4_LO;
-        break;
-    default:
-        hi = RMC_F32_PI_HI;
-        lo = RMC_F32_PI_LO;
-        break;
-    }
-    p = hi + (lo + p);
+    p = hi[octant] + (lo[octant] + p);
     return rmc_f32_signbit(y) ? -p : p;
 }
 
