@@ -53,13 +53,19 @@ def _building(ctrl):
     p = ctrl.prefix
     srcs = " ".join(ctrl.sources)
     ex = f"rmc_example_{ctrl.law.name}_{ctrl.variant.name}"
-    return ["```sh", "cmake -S . -B build && cmake --build build && ./build/" + ex,
+    out = ["```sh", "cmake -S . -B build && cmake --build build && ./build/" + ex,
             f"# or by hand: cc -std=c99 -O2 -c {srcs}", f"#            cc -std=c99 -O2 {ex}.c {srcs} -lm -o {ex}",
             "```", "",
             "The sources are C99 and build warning-free with `-std=c99 -Wall -Wextra -Wpedantic -Wconversion -Werror`"
             + (" (float: also `-Wdouble-promotion`)" if ctrl.variant.name == "f32" else "") +
             f". Only `{p}_init` and `{p}_step`" + (" and the `rmc_fx_*` runtime functions" if ctrl.variant.fixed
                                                       else "") + " have external linkage; no malloc, no static state."]
+    if not ctrl.variant.fixed:
+        out += ["", "Build without `-ffast-math` or `-ffinite-math-only`: they let the compiler drop the step's NaN "
+                "and infinity checks" + ("; and without `-ffp-contract=fast` (GCC's default outside ISO C mode) "
+                                         "if the bits should match another target's" if ctrl.variant.kernels
+                                         else "") + "."]
+    return out
 
 
 def _fixed_point(ctrl):
