@@ -24,11 +24,11 @@
 #endif
 
 #define RMC_F32_TRIG_RANGE 256.0f     /* |x| of sincos and wrap (the generated steps pass at most 35) */
-#define RMC_F32_SINCOS_MAX_ERR 1.2e-7 /* absolute, sin and cos */
-#define RMC_F32_WRAP_MAX_ERR 1.3e-7   /* absolute, against x - 2 pi k in exact arithmetic */
+#define RMC_F32_SINCOS_MAX_ERR 1.0e-7 /* absolute, sin and cos */
+#define RMC_F32_WRAP_MAX_ERR 1.2e-7   /* absolute, against x - 2 pi k in exact arithmetic */
 #define RMC_F32_ATAN2_MAX_ERR 2.0e-7  /* absolute, any finite (y, x) */
-#define RMC_F32_ACOS_MAX_ERR 2.5e-7   /* absolute, x in [-1, 1] */
-#define RMC_F32_ASIN_MAX_ERR 1.5e-7   /* absolute, x in [-1, 1] */
+#define RMC_F32_ACOS_MAX_ERR 2.2e-7   /* absolute, x in [-1, 1] */
+#define RMC_F32_ASIN_MAX_ERR 1.3e-7   /* absolute, x in [-1, 1] */
 
 /* pi, pi/2, pi/4, 3 pi/4 as a float and the float of the rest */
 #define RMC_F32_PI_HI 3.14159274f
