@@ -57,7 +57,8 @@ def test_wheel_holds_every_file_the_package_reads(installed):
     names = set(zipfile.ZipFile(installed["wheel"]).namelist())
     for want in ("rmc/codegen/runtime/rmc_fx_runtime.h", "rmc/codegen/runtime/rmc_fx_core.c",
                  "rmc/firmware/ld/cortex-m0plus.ld", "rmc/firmware/ld/sections.ld", "rmc/firmware/startup.c",
-                 "rmc/host/c/fx_runtime_check.c", "rmc/model/robots/jr2.toml", "rmc/model/robots/ur5e.toml"):
+                 "rmc/host/c/fx_runtime_check.c", "rmc/model/robots/jr2.toml", "rmc/model/robots/ur5e.toml",
+                 "rmc/codegen/runtime/rmc_f32_math.h", "rmc/host/c/f32_math_check.c"):
         assert want in names, want
     assert not [n for n in names if n.split("/")[0] in TOP_LEVEL + ("tests",)]
 
