@@ -1,6 +1,8 @@
 """The short README of a generated folder (codegen/folder.py), written from the controller's contract."""
 from rmc.model.contract import SAFE_BITS, STATUS_BITS
 
+from . import runtime
+
 WHAT_TO_DO = {
     "UNREACHABLE": "the target is outside the arm's workspace: the command is zero; replan the trajectory",
     "HEADING_HELD": "informational: the planar speed is near zero and the heading is held",
@@ -23,6 +25,8 @@ def _files(ctrl):
              (", FRAC_BITS scalings" if ctrl.variant.fixed else "")), (f"{p}.c", "the step")]
     if ctrl.variant.fixed:
         rows.append(("rmc_fx_runtime.h, rmc_fx_*.c", "the integer runtime the step calls (versioned with it)"))
+    if ctrl.variant.kernels:
+        rows.append((runtime.F32_HEADER, "the inline float kernels the step calls instead of libm (versioned with it)"))
     rows += [(f"{p}.cmake", f"static library target `{p}` (C99) and the example target"),
              ("CMakeLists.txt", "includes every rmc_*.cmake here (`add_subdirectory` this folder)"),
              (f"rmc_example_{ctrl.law.name}_{ctrl.variant.name}.c", "runs the golden vectors, prints PASS or FAIL"),
@@ -49,13 +53,19 @@ def _building(ctrl):
     p = ctrl.prefix
     srcs = " ".join(ctrl.sources)
     ex = f"rmc_example_{ctrl.law.name}_{ctrl.variant.name}"
-    return ["```sh", "cmake -S . -B build && cmake --build build && ./build/" + ex,
+    out = ["```sh", "cmake -S . -B build && cmake --build build && ./build/" + ex,
             f"# or by hand: cc -std=c99 -O2 -c {srcs}", f"#            cc -std=c99 -O2 {ex}.c {srcs} -lm -o {ex}",
             "```", "",
             "The sources are C99 and build warning-free with `-std=c99 -Wall -Wextra -Wpedantic -Wconversion -Werror`"
             + (" (float: also `-Wdouble-promotion`)" if ctrl.variant.name == "f32" else "") +
             f". Only `{p}_init` and `{p}_step`" + (" and the `rmc_fx_*` runtime functions" if ctrl.variant.fixed
                                                       else "") + " have external linkage; no malloc, no static state."]
+    if not ctrl.variant.fixed:
+        out += ["", "Build without `-ffast-math` or `-ffinite-math-only`: they let the compiler drop the step's NaN "
+                "and infinity checks" + ("; and without `-ffp-contract=fast` (GCC's default outside ISO C mode) "
+                                         "if the bits should match another target's" if ctrl.variant.kernels
+                                         else "") + "."]
+    return out
 
 
 def _fixed_point(ctrl):
