@@ -45,7 +45,7 @@ def budgets_of(text):
         out[kind] = v
     return out
 SENSITIVITY_MARGIN = 2.0
-FLOOR_FACTOR = 1.5
+FLOOR_FACTOR = 1.25
 COMPARE_GAP = 0.25
 COMPARE_LSBS = 2
 N_SAMPLES = 2000
@@ -295,26 +295,26 @@ def _delta(a, b):
 
 
 def allocate(g, rows, A, out_frac):
-    """(Options per node, the picked index per node, predicted per row, floor per row): module docstring step 3.
-    A row's prediction is its largest per-sample bound (errors of every sign aligned at each sample); its floor is
-    the prediction with every node at its most accurate Option. Where the floor is over the budget, the target is
-    FLOOR_FACTOR times the floor (the tiers may add half as much again to what kernels and formats cannot avoid)."""
+    """(Options per node, the picked index per node, predicted and floor per row and sample): module docstring
+    step 3.
+    A row's prediction is its largest per-sample bound (errors of every sign aligned at each sample); its floor the
+    same with every node at its most accurate Option. At each sample the arithmetic must keep the row within its
+    budget, or within FLOOR_FACTOR times that sample's floor where the floor alone is over the budget (near a
+    singularity the kernels' and formats' own errors are amplified past any budget: there the tiers may add a
+    quarter more, elsewhere the budget holds)."""
     opts = _choices(g)
     pick = [0] * len(opts)
     base = _own_rounding(g, rows, out_frac)[:, None]
     zeros = np.zeros((len(rows), A.shape[2]))
-    floor = (base + sum((_effect(A, os[-1].errors) for os in opts if os), zeros)).max(axis=1)
-    budget = np.array([r.budget for r in rows])
-    target = np.maximum(budget, FLOOR_FACTOR * floor)
+    floor = base + sum((_effect(A, os[-1].errors) for os in opts if os), zeros)
+    target = np.maximum(np.array([r.budget for r in rows])[:, None], FLOOR_FACTOR * floor)
     P = base + sum((_effect(A, os[0].errors) for os in opts if os), zeros)
-    stuck = np.zeros(len(rows), dtype=bool)
+    stuck = np.zeros(P.shape, dtype=bool)
     while True:
-        pred = P.max(axis=1)
-        over = np.where((pred > target) & ~stuck, pred / target, 0.0)
-        if not over.any():
+        ratio = np.where(stuck, 0.0, P / target)
+        r, s = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        if ratio[r, s] <= 1.0:
             break
-        r = int(np.argmax(over))
-        s = int(np.argmax(P[r]))
         best, gain = None, 0.0
         for k, os in enumerate(opts):
             if pick[k] + 1 < len(os):
@@ -324,11 +324,11 @@ def allocate(g, rows, A, out_frac):
                 if save > gain:
                     best, gain = k, save
         if best is None:
-            stuck[r] = True  # no upgrade lowers this row at its worst sample
+            stuck[r, s] = True  # every node that reaches this row here is at its most accurate already
             continue
         P += _effect(A, _delta(opts[best][pick[best]], opts[best][pick[best] + 1]))
         pick[best] += 1
-    return opts, pick, P.max(axis=1), floor
+    return opts, pick, P, floor
 
 
 def interface_term(g, dom, law, A):
@@ -352,7 +352,8 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, budgets=None, n_s
     if compare:
         A = np.concatenate([A, sensitivities(nodes, dom, [r.node for r in compare], n_samples, seed)[0]])
     rows = rows + nexts + compare
-    opts, pick, pred, floor = allocate(g, rows, A, out_frac)
+    opts, pick, P, F = allocate(g, rows, A, out_frac)
+    pred, floor = P.max(axis=1), F.max(axis=1)
     chosen = tuple(os[p] if os else None for os, p in zip(opts, pick))
     cost = sum(o.cost for o in chosen if o is not None)
     budget = Budget(tuple(o.tier if o else None for o in chosen), tuple(rows), tuple(float(x) for x in pred),

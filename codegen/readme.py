@@ -90,8 +90,8 @@ def _accuracy(ctrl):
         out.append(f"| `{name}` | {g['budget']:.2g} | {g['predicted']:.2g} | {g['floor']:.2g} | {g['interface']:.2g} | "
                    f"{'yes' if g['met'] else 'no'} |")
     return out + ["", f"SI units (m, rad, m/s, rad/s). Predicted bound: {budget.METHOD}; {b.samples} samples. "
-                  "Floor: the bound with every node at its most accurate arithmetic; where it is over the budget the "
-                  f"generator aims at {budget.FLOOR_FACTOR:g} x the floor."]
+                  "Floor: the bound with every node at its most accurate arithmetic; at samples where it is over the "
+                  f"budget the generator aims at {budget.FLOOR_FACTOR:g} x that sample's floor."]
 
 
 def _status(ctrl):

@@ -91,16 +91,18 @@ def test_presets_keep_their_predicted_bounds(robot):
 
 @pytest.mark.parametrize("law", FX_LAWS)
 def test_allocation_meets_every_target_it_can(law):
-    """Every row meets its target (its budget, or FLOOR_FACTOR times the floor where the floor is over it) or is at
-    its floor; a looser budget never costs more."""
+    """At every sample every row meets its budget, or FLOOR_FACTOR times that sample's floor where the floor is
+    over the budget, or sits at its floor; the plan reports the worst sample; a looser budget never costs more."""
     p = fixed.plan(law, JR2)
     b = p.budget
-    for r, pred, floor in zip(b.rows, b.predicted, b.floor):
-        target = max(r.budget, budget.FLOOR_FACTOR * floor)
-        assert pred <= target * (1 + 1e-9) or pred <= floor * (1 + 1e-6), (r, pred, floor)
     g = arith.Graph(p.nodes, p.ranges)
+    A, _ = budget.sensitivities(p.nodes, p.dom, [r.node for r in b.rows])
+    opts, pick, P, F = budget.allocate(g, list(b.rows), A, p.out_frac)
+    target = np.maximum(np.array([r.budget for r in b.rows])[:, None], budget.FLOOR_FACTOR * F)
+    ok = (P <= target * (1 + 1e-9)) | (P <= F * (1 + 1e-6))
+    assert ok.all(), [(b.rows[r].name, P[r, s], F[r, s]) for r, s in zip(*np.nonzero(~ok))][:5]
+    assert np.allclose(P.max(axis=1), b.predicted) and np.allclose(F.max(axis=1), b.floor)
     rows = [dataclasses.replace(r, budget=r.budget * 10) for r in b.rows]
-    A, _ = budget.sensitivities(p.nodes, p.dom, [r.node for r in rows])
     opts, pick, _, _ = budget.allocate(g, rows, A, p.out_frac)
     assert sum(os[i].cost for os, i in zip(opts, pick) if os) <= b.cost
 
