@@ -49,7 +49,7 @@ def bit_exact(k, cpu):
 
 
 def _bound(k):
-    return str(k.bound)
+    return str(k.bound).replace("|", "\\|")  # a table cell
 
 
 def main():

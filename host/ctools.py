@@ -1,5 +1,6 @@
 """Plain-compiler builds of generated controllers for checks: their files in a cache folder, strict compiles,
-sanitizer harnesses (host/fuzz.py, host/c/fx_runtime_check.c), Cortex-M objects, symbol tables and sizes.
+sanitizer harnesses (host/fuzz.py, host/c/fx_runtime_check.c, host/c/fx_kernel_check.c for the kernels of
+codegen/kernels.py), Cortex-M objects, symbol tables and sizes.
 
 `python -m rmc.host.ctools fuzz N SEED [ROBOT]` runs the sanitizer fuzz of every law x variant of the registry
 (make fuzz); `python -m rmc.host.ctools runtime N` the fixed-point runtime's accuracy check.
