@@ -22,10 +22,11 @@ from .ranges import BOOL_OPS
 
 INT32_MAX = 2 ** 31 - 1
 FIT_HEADROOM = 1 + 2 ** -6   # a proven magnitude must fit with 1/64 to spare for upstream rounding error
-MUL3_MAX_SHIFT = 2           # the 3-MULS top word shifted left by at most 2 (its error at most 8 LSB)
+MUL3_MAX_SHIFT = 4           # the 3-MULS top word shifted left by at most 4 (its error at most 32 LSB)
 
 # ARMv6-M cycles inside a step at -O2 (measured on the emulator's timing model, see docs/fixed-point.md)
-COST = {"add32": 5, "add32s": 9, "add64": 39, "mul3": 18, "mul64": 50, "cvt": 3, "cmp32": 3, "cmp64": 20}
+COST = {"add32": 5, "add32s": 9, "add64": 39, "mul3": 18, "mul64": 50, "cvt": 3, "cmp32": 3, "cmp64": 20,
+        "select": 4}
 
 ANGLE_FRAC, UNIT_FRAC = 29, 30  # the kernels' angle results are Q29, their unit arguments and sin/cos Q30
 BAM_ERROR_TURNS = 2 ** -30    # rmc_fx_bam: 2^-30 turn + 2.4e-10 |angle|
@@ -152,6 +153,13 @@ def mul3_error(s):
 def _product_options(g, k):
     n, fo = g.ns[k], g.fr[k]
     a = (n.args[0], n.args[0]) if n.op == "sq" else n.args
+    flag = [j for j in a if g.ns[j].op in BOOL_OPS]
+    if n.op == "mul" and flag:  # x * (0 or 1): a selection, exact but for x's conversion
+        b = flag[0]
+        x = a[1] if b == a[0] else a[0]
+        errors = {}
+        _charge(errors, x, g.convert(x, fo, str)[1])
+        return [Option("select", COST["select"], errors, lambda v: f"{v(b)} != 0 ? {g.convert(x, fo, v)[0]} : 0")]
     s = g.fr[a[0]] + g.fr[a[1]] - fo
     opts = []
     if s >= 32:
@@ -168,9 +176,37 @@ def _product_options(g, k):
     return opts
 
 
+FLIPPED = {"<": ">", "<=": ">=", ">=": "<=", ">": "<", "==": "==", "!=": "!="}
+
+
+def _int_literal(i):
+    return "INT32_MIN" if i == -2 ** 31 else lit(i)
+
+
+def _against_constant(x, sym, t):
+    """C expression of (int32 x) sym t for a real t, exact for every int32 x: t rounded up or down to the
+    integer that keeps the comparison (1 or 0 where t lies beyond the int32 range)."""
+    lo, hi = -2 ** 31, INT32_MAX
+    if sym in ("==", "!="):
+        hit = t == math.floor(t) and lo <= t <= hi
+        if not hit:
+            return "1" if sym == "!=" else "0"
+        return f"{x} {sym} {_int_literal(int(t))}"
+    bound = math.floor(t) if sym in ("<=", ">") else math.ceil(t)
+    always = {"<=": bound >= hi, "<": bound > hi, ">=": bound <= lo, ">": bound < lo}[sym]
+    never = {"<=": bound < lo, "<": bound <= lo, ">=": bound > hi, ">": bound >= hi}[sym]
+    if always or never:
+        return "1" if always else "0"
+    return f"{x} {sym} {_int_literal(bound)}"
+
+
 def _exact_compare(g, a, b, sym, v):
-    """(C expression comparing nodes a and b exactly, its tier): in 32 bits at the finer format where both are
-    proven to fit there, else aligned in 64 bits."""
+    """(C expression comparing nodes a and b exactly, its tier): against a constant in 32 bits at the other
+    operand's format (the constant's exact value rounded the way that keeps the comparison); in 32 bits at the
+    finer format where both are proven to fit there; else aligned in 64 bits."""
+    if (g.ns[a].op == "const") != (g.ns[b].op == "const"):
+        x, c, sym = (a, b, sym) if g.ns[b].op == "const" else (b, a, FLIPPED[sym])
+        return f"({_against_constant(v(x), sym, g.ns[c].value * 2.0 ** g.fr[x])})", "cmp32"
     fa, fb = g.fr[a], g.fr[b]
     c = max(fa, fb)
     if all(g.shift_proven(j, c) and g.convert(j, c, str)[1] == 0.0 for j in (a, b)):

@@ -9,8 +9,10 @@ every output stays within its budget, and the bound each output is then predicte
    the compared values over the task samples, and never needs better than COMPARE_LSBS of its own format).
 2. Sensitivities S[row, node]: |d row / d node| maximised over task samples (codegen/ranges.py's sampling,
    another seed), by reverse-mode differentiation of the graph in numpy, all rows at once.
-3. Allocation: every node starts at its cheapest Option; while a row is predicted over its budget, the node
-   whose next Option removes the most of that row's predicted error per cycle is upgraded.
+3. Allocation: every node starts at its cheapest Option; while a row is over its target at some sample, the node
+   whose next Option removes the most of that row's error there per cycle is upgraded. The target is the row's
+   budget, or FLOOR_FACTOR times that sample's floor (every node at its most accurate Option) where the floor
+   alone is over the budget (near a singularity, where no arithmetic meets the budget).
 4. Prediction per row: SENSITIVITY_MARGIN * sum_k S[row, k] d[k] + the output's own rounding, where d[k] are
    the Options' error bounds (proven for every input: formats and the runtime's stated accuracies) and S is
    sampled (hence the margin). The interface term is reported beside it: what the inputs' own quantization
@@ -272,12 +274,13 @@ def _choices(g):
     return out
 
 
-def _own_rounding(g, rows, out_frac):
-    """Per row: the rounding of an output written at its interface format coarser than its node's."""
+def _own_rounding(g, rows, field_frac):
+    """Per row: the rounding of an output or stored state element written at its interface format coarser than its
+    node's (field_frac: field -> fraction bits)."""
     out = []
     for r in rows:
         src = g.ns[r.node].args[0] if g.ns[r.node].op == "output" else r.node
-        f = out_frac.get(r.field) if r.kind != "compare" else None
+        f = field_frac.get(r.field) if r.kind != "compare" else None
         out.append(arith.lsb(f) / 2 if f is not None and f < g.fr[src] else 0.0)
     return np.array(out)
 
@@ -294,7 +297,7 @@ def _delta(a, b):
     return {j: b.errors.get(j, 0.0) - a.errors.get(j, 0.0) for j in set(a.errors) | set(b.errors)}
 
 
-def allocate(g, rows, A, out_frac):
+def allocate(g, rows, A, field_frac):
     """(Options per node, the picked index per node, predicted and floor per row and sample): module docstring
     step 3.
     A row's prediction is its largest per-sample bound (errors of every sign aligned at each sample); its floor the
@@ -304,7 +307,7 @@ def allocate(g, rows, A, out_frac):
     quarter more, elsewhere the budget holds)."""
     opts = _choices(g)
     pick = [0] * len(opts)
-    base = _own_rounding(g, rows, out_frac)[:, None]
+    base = _own_rounding(g, rows, field_frac)[:, None]
     zeros = np.zeros((len(rows), A.shape[2]))
     floor = base + sum((_effect(A, os[-1].errors) for os in opts if os), zeros)
     target = np.maximum(np.array([r.budget for r in rows])[:, None], FLOOR_FACTOR * floor)
@@ -352,7 +355,8 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, budgets=None, n_s
     if compare:
         A = np.concatenate([A, sensitivities(nodes, dom, [r.node for r in compare], n_samples, seed)[0]])
     rows = rows + nexts + compare
-    opts, pick, P, F = allocate(g, rows, A, out_frac)
+    field_frac = dict(out_frac, **{r.field: dom.frac(r.field) for r in nexts})  # the state as stored
+    opts, pick, P, F = allocate(g, rows, A, field_frac)
     pred, floor = P.max(axis=1), F.max(axis=1)
     chosen = tuple(os[p] if os else None for os, p in zip(opts, pick))
     cost = sum(o.cost for o in chosen if o is not None)

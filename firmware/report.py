@@ -75,8 +75,27 @@ def row(r):
             f"{r['cycles_max']} | {r['max_control_rate_hz'] / 1e3:.2f} | {r['max_abs_diff_xi_vs_double']:.2e} |")
 
 
-def run(robots, trajectory, samples=50, full_robots=1, progress=None):
-    """(Markdown, data) of the firmware table for robots over samples of trajectory."""
+def _key(r):
+    return r.get("robot"), r.get("cpu"), r.get("law"), r.get("variant"), r.get("opt")
+
+
+def beside(rows, before):
+    """Markdown: the rows' flash and max cycles beside those of an earlier report ({"rows", "revision"})."""
+    old = {_key(r): r for r in before["rows"] if "cycles_max" in r}
+    out = [f"Beside the earlier figures (revision {before['revision']}):", "",
+           "| robot | CPU | law | variant | opt | flash B before | flash B now | cycles max before | cycles max now "
+           "| now / before |", "|---|---|---|---|---|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        b = old.get(_key(r))
+        if b and "cycles_max" in r:
+            out.append(f"| {' | '.join(str(x) for x in _key(r))} | {b['flash_bytes']} | {r['flash_bytes']} | "
+                       f"{b['cycles_max']} | {r['cycles_max']} | {r['cycles_max'] / b['cycles_max']:.2f} |")
+    return out if len(out) > 4 else []
+
+
+def run(robots, trajectory, samples=50, full_robots=1, progress=None, before=None):
+    """(Markdown, data) of the firmware table for robots over samples of trajectory; before: an earlier report's
+    {"rows", "revision"}, shown beside."""
     rows = []
     runs = plan(robots, full_robots)
     for k, (cpu, variant, law, robot, opt) in enumerate(runs):
@@ -111,6 +130,8 @@ def run(robots, trajectory, samples=50, full_robots=1, progress=None):
                    + "."]
     for robot in robots:
         md += ["", f"Goals, {robot.name}:", *goals(rows, robot.name)]
+    if before:
+        md += [""] + beside(rows, before)
     md += ["", f"Timing model check on Cortex-M0+ against {calibrate.PUBLISHED_SOURCE}; estimated = mean over "
            f"{cal[0]['samples']} random non-exceptional arguments + 3 cycles for the caller's BL:", "",
            "| routine | published cycles | estimated cycles | ratio |", "|---|---:|---:|---:|"]

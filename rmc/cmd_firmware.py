@@ -81,17 +81,31 @@ def cmd_report(args):
 
     from .cmd_sim import check_trajectory, load_trajectory
     out = writable_file(args.out, "--out") if args.out else None
+    before = _before(args.before) if args.before else None
     from rmc.model.robot import DEFAULT_NAME
     robots = [load_robot(spec) for spec in (args.robot or [DEFAULT_NAME])]
     trajectory = load_trajectory(args.trajectory)
     for robot in robots:
         check_trajectory(robot, trajectory, contract.C_LAWS)
     md, data = report.run(robots, trajectory, samples=args.samples, full_robots=1 if args.robot is None else
-                          len(robots), progress=note)
+                          len(robots), progress=note, before=before)
     if out:
         write_atomic(out, md)
         note(f"report: wrote {out}")
     emit(args, data, md)
+
+
+def _before(path):
+    """The rows of an earlier report: `rmc report --json` output or a results.json (its "firmware" section)."""
+    import json
+    try:
+        data = json.loads(open(path, encoding="utf-8").read())
+        rows = (data["firmware"] if "firmware" in data else data)["rows"]
+        if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+            raise TypeError("rows is not a list of objects")
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise UsageError(f"argument --before: {path}: not an earlier report ({e})") from None
+    return {"rows": rows, "revision": (data.get("firmware") or data).get("revision", path)}
 
 
 def _target_args(p, variant_default=None):
@@ -130,6 +144,8 @@ def register(sub):
     p.add_argument("--samples", type=SAMPLES, default=50, help="steps per row (1-10000)")
     p.add_argument("--trajectory", default="circle")
     p.add_argument("--out", metavar="FILE", help="also write the Markdown report to FILE")
+    p.add_argument("--before", metavar="FILE", help="an earlier report (--json output, or results.json) to show "
+                   "the figures beside")
     add_robot(p, multiple=True)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_report)

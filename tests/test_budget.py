@@ -97,13 +97,13 @@ def test_allocation_meets_every_target_it_can(law):
     b = p.budget
     g = arith.Graph(p.nodes, p.ranges)
     A, _ = budget.sensitivities(p.nodes, p.dom, [r.node for r in b.rows])
-    opts, pick, P, F = budget.allocate(g, list(b.rows), A, p.out_frac)
+    opts, pick, P, F = budget.allocate(g, list(b.rows), A, p.formats())
     target = np.maximum(np.array([r.budget for r in b.rows])[:, None], budget.FLOOR_FACTOR * F)
     ok = (P <= target * (1 + 1e-9)) | (P <= F * (1 + 1e-6))
     assert ok.all(), [(b.rows[r].name, P[r, s], F[r, s]) for r, s in zip(*np.nonzero(~ok))][:5]
     assert np.allclose(P.max(axis=1), b.predicted) and np.allclose(F.max(axis=1), b.floor)
     rows = [dataclasses.replace(r, budget=r.budget * 10) for r in b.rows]
-    opts, pick, _, _ = budget.allocate(g, rows, A, p.out_frac)
+    opts, pick, _, _ = budget.allocate(g, rows, A, p.formats())
     assert sum(os[i].cost for os, i in zip(opts, pick) if os) <= b.cost
 
 
@@ -114,7 +114,7 @@ def test_unchecked_forms_only_where_proven():
         p = fixed.plan(law, JR2)
         g = arith.Graph(p.nodes, p.ranges)
         for k, o in enumerate(p.chosen):
-            if o is None or o.emit is None:  # sin/cos: one rmc_fx_sincos call per angle
+            if o is None or o.emit is None or o.tier.startswith("rmc_fx_sincos"):  # a kernel call
                 continue
             expr = o.emit(fixed._namer(p.nodes, g.fr))
             if o.tier == "add32":

@@ -40,6 +40,7 @@ def write_csv(path, x0=0.0, z=0.55, n=20, seconds=10.0):
     (["sweep", "--gains", "2,4", "--plot", "/proc/sweep.png"], "--plot"),
     (["table2", "--out", "/proc/rmc-table2"], "--out"),
     (["report", "--out", "/proc/report.md"], "--out"),
+    (["report", "--before", "/nonexistent/results.json"], "--before"),
     (["codegen", "--variant", "f32", "--out", "/proc/rmc-gen"], "--out"),
 ])
 def test_unwritable_outputs_are_refused_before_any_work(args, word):

@@ -382,3 +382,17 @@ def test_control_loop_runs_the_step_every_tick_from_reset(fixture_sources):
     assert len(calls) == 4
     counter = em.address("rmc_resolved_f64_calls")
     assert struct.unpack("<I", em.read(counter, 4))[0] == 3  # three steps completed, the fourth entered
+
+
+def test_report_shows_the_figures_beside_an_earlier_run():
+    """Rows of the same robot x CPU x law x variant x opt side by side with their ratio; rows with no earlier
+    figure (or no figure now) are left out."""
+    now = [{"robot": "jr2", "cpu": "cortex-m0plus", "law": "resolved_fd", "variant": "fixed", "opt": "-O2",
+            "flash_bytes": 9000, "cycles_max": 12000},
+           {"robot": "jr2", "cpu": "cortex-m3", "law": "resolved_fd", "variant": "fixed", "opt": "-O2",
+            "unavailable": "no toolchain"}]
+    earlier = {"revision": "abc123", "rows": [dict(now[0], flash_bytes=10000, cycles_max=24000)]}
+    md = report.beside(now, earlier)
+    assert "abc123" in md[0]
+    assert md[-1] == "| jr2 | cortex-m0plus | resolved_fd | fixed | -O2 | 10000 | 9000 | 24000 | 12000 | 0.50 |"
+    assert len(md) == 5 and report.beside(now, {"revision": "x", "rows": []}) == []
