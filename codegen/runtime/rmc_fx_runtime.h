@@ -332,18 +332,6 @@ RMC_FX_INLINE int32_t rmc_fx_mul3(int32_t a, int32_t b, unsigned s)
     return rmc_fx_asr32(top, s - 32u) + (int32_t)(((uint32_t)top >> (s - 33u)) & 1u);
 }
 
-/* round(a b / 2^s) from operands rounded to 16 bits: a' = round(a / 2^ka), b' = round(b / 2^kb) (|a'|, |b'| <=
- * 2^15 by the generator's choice of ka, kb), a' b' in 32 bits, then shifted by s - ka - kb (either way, proven to
- * fit); the error comes from the operands' rounding, the generator bounds it */
-RMC_FX_INLINE int32_t rmc_fx_mul16(int32_t a, unsigned ka, int32_t b, unsigned kb, int s)
-{
-    uint32_t unused = 0u;
-    const int32_t p = rmc_fx_cvt(a, -(int)ka, &unused) * rmc_fx_cvt(b, -(int)kb, &unused);
-    const int d = s - (int)ka - (int)kb;
-    if (d <= 0) return rmc_fx_shl(p, (unsigned)(-d));
-    return rmc_fx_asr32(p, (unsigned)d) + (int32_t)(((uint32_t)p >> (unsigned)(d - 1)) & 1u);
-}
-
 /* Unsigned top words in 32-bit arithmetic, for the kernels (bounds in codegen/kernels.py). ARMv6-M has no long
  * multiply: these are two or three MULS, the same integers on every target. */
 
