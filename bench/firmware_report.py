@@ -1,6 +1,7 @@
 """Firmware footprint and estimated cycles on Cortex-M (the `rmc report` table) for the default robot (every CPU x
 law x variant) and every other preset (the M0+ rows): python -m bench.firmware_report"""
 import json
+import re
 import sys
 
 from bench.results import RESULTS, git_revision, machine, write_section
@@ -10,10 +11,15 @@ from rmc.model import trajectories as T
 
 
 def _earlier():
-    """The firmware section as results/ holds it now (the figures this run is shown beside), or None."""
+    """The firmware section as results/ holds it now (the figures this run is shown beside), or None; its revision
+    from the data, or from the Markdown's machine line."""
     path = RESULTS / "results.json"
     section = json.loads(path.read_text()).get("firmware") if path.exists() else None
-    return {"rows": section["rows"], "revision": section.get("revision", "before this run")} if section else None
+    if not section:
+        return None
+    md = (RESULTS / "RESULTS.md").read_text() if (RESULTS / "RESULTS.md").exists() else ""
+    found = re.search(r"<!-- begin firmware -->.*?revision (\w+)", md, re.S)
+    return {"rows": section["rows"], "revision": section.get("revision", found.group(1) if found else "unknown")}
 
 
 def main():

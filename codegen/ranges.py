@@ -377,22 +377,25 @@ def history_mask(ns, val, inputs, dom):
 
 
 def sampled_bounds(ns, dom, n_samples=40000, seed=5, chunk=5000):
-    """Per node: largest |value| over the task samples (nan if some task sample gave a non-finite value)."""
+    """(Per node: largest |value| over the task samples, whether some task sample gave a non-finite value; the
+    number of task samples; per node the |values| at the first chunk's task samples, for the noise estimate)."""
     rng = np.random.RandomState(seed)  # the legacy generator's stream is fixed across numpy versions
     best = np.zeros(len(ns))
     nonfinite = np.zeros(len(ns), dtype=bool)
-    kept = 0
+    kept, first = 0, None
     for start in range(0, n_samples, chunk):
         inputs = consistent_history(ns, sample_inputs(min(chunk, n_samples - start), rng, dom), rng, dom)
         val = evaluate_np(ns, inputs)
         mask = task_mask(ns, val, inputs, dom)
         kept += int(mask.sum())
+        if first is None:
+            first = [np.nan_to_num(np.abs(v[mask]), nan=0.0, posinf=0.0) for v in val]
         for k, v in enumerate(val):
             v = v[mask]
             if v.size:
                 nonfinite[k] |= not np.all(np.isfinite(v))
                 best[k] = max(best[k], float(np.max(np.abs(v[np.isfinite(v)]), initial=0.0)))
-    return best, nonfinite, kept
+    return best, nonfinite, kept, first
 
 
 # ---------------------------------------------------------------- formats
@@ -418,13 +421,15 @@ def analyse(ns, dom, n_samples=40000, seed=5):
     +-INT32_MAX 2^-f instead of its interval (the fixed-point value cannot leave it), so what follows a saturating
     feedforward term keeps a format for the task's values."""
     iv = []
-    sampled, nonfinite, kept = sampled_bounds(ns, dom, n_samples, seed)
+    sampled, nonfinite, kept, mags = sampled_bounds(ns, dom, n_samples, seed)
     integer = [n.op in BOOL_OPS or (n.op == "const" and float(n.value).is_integer()) or
                (n.op == "input" and dom.fracs[n.input[0]] == 0) for n in ns]  # values are integers
     res, eps = [], []
     for k, n in enumerate(ns):
         if res:
-            eps.append(_noise(ns[k - 1], res, eps))
+            eps.append(_noise(ns[k - 1], res, eps, mags, exact=integer[k - 1]))
+        if n.op in INTEGER_OPS and all(integer[j] for j in n.args):
+            integer[k] = True  # integer operands, exact operations: an integer, computed exactly
         iv.append(node_interval(n, ns, iv, dom))
         lo, hi = iv[k]
         ia = max(abs(lo), abs(hi))
@@ -444,7 +449,7 @@ def analyse(ns, dom, n_samples=40000, seed=5):
             continue
         # a value that is exactly 0 (or tiny) in the reference may be a cancellation of rounded operands: its
         # fixed-point value is their rounding noise, so the sampled bound is floored by that noise
-        floor = NOISE_MARGIN * _noise(n, res, eps, own=False)
+        floor = NOISE_MARGIN * float(np.max(_noise(n, res, eps, mags, own=False, exact=integer[k]), initial=0.0))
         proven = math.isfinite(ia) and ia <= 2 ** CAP_BITS * max(s, floor, 1e-9)
         bound = ia if proven else max(s, floor, 1e-9)
         f = frac_for(bound, GUARD_PROVEN if proven else GUARD_SAMPLED)
@@ -467,8 +472,6 @@ def analyse(ns, dom, n_samples=40000, seed=5):
             f = min(f, 29)  # pi at 2^-29 fits an int32
         elif n.op == "ceil":
             f = min(f, 29)  # an integer: a rounding of its argument may still give +-1 (or +-2) when the exact is 0
-        if n.op in INTEGER_OPS and all(integer[j] for j in n.args):
-            integer[k] = True
         f_iv = frac_for(ia, GUARD_PROVEN) if math.isfinite(ia) else None
         if not proven and f_iv is not None and (f_iv >= f or (integer[k] and f_iv >= 0)):
             # the interval costs no bit here (the format is capped by the operands), or the node's values are
@@ -478,15 +481,20 @@ def analyse(ns, dom, n_samples=40000, seed=5):
             top = (2 ** 31 - 1) * 2.0 ** -f
             iv[k] = lo, hi = max(lo, -top), min(hi, top)
         res.append(NodeRange(lo, hi, s, bound, proven, f))
-    eps.append(_noise(ns[-1], res, eps))
-    res = [NodeRange(r.lo, r.hi, r.sampled, r.bound, r.proven, r.frac, e) for r, e in zip(res, eps)]
+    eps.append(_noise(ns[-1], res, eps, mags, exact=integer[-1]))
+    res = [NodeRange(r.lo, r.hi, r.sampled, r.bound, r.proven, r.frac, float(np.max(e, initial=0.0)))
+           for r, e in zip(res, eps)]
     return res, kept
 
 
-def _noise(n, res, eps, own=True):
-    """First-order estimate of a node's absolute rounding noise: what a cancellation (a - b with a == b in exact
-    arithmetic) leaves in fixed point, carried through sums and products at sampled magnitudes. A floor for
-    sampled bounds, not an error bound."""
+def _noise(n, res, eps, mags, own=True, exact=False):
+    """First-order estimate of a node's absolute rounding noise at each noise sample (mags[j]: node j's |values|
+    there): what a cancellation (a - b with a == b in exact arithmetic) leaves in fixed point, carried through
+    sums and products at each sample's own magnitudes (maxima over different samples would compound along
+    product chains). A floor for sampled bounds, not an error bound. exact: the node is an integer computed
+    exactly from integers (flags)."""
+    if exact:
+        return 0.0
     k = len(eps)
     lsb = 2.0 ** -res[k].frac if own and k < len(res) else 0.0
     if n.op in BOOL_OPS or (n.op == "input" and res[k].frac <= 0 if k < len(res) else False):
@@ -494,7 +502,7 @@ def _noise(n, res, eps, own=True):
     if n.op in ("input", "const"):
         return lsb / 2
     e = [eps[j] for j in n.args]
-    R = [res[j].sampled for j in n.args]  # typical magnitudes (worst-case bounds compound along product chains)
+    R = [mags[j] for j in n.args]
     if n.op in ("add", "sub", "fmin", "fmax"):
         return e[0] + e[1] + lsb / 2
     if n.op == "mul":

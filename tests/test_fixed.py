@@ -448,10 +448,12 @@ def test_exact_wrist_singularity_reports_a_fault_or_the_safe_command():
     assert np.allclose(eta_d[:3], eta_d_ref[:3], atol=1e-6)  # the base target does not depend on the wrist
 
 
-def test_portable_and_assembly_products_give_the_same_step():
-    """The generated step built with the host's 64-bit product and with the portable ARMv6-M C product (-O2, -Os,
-    not inlined) gives the same fuzz digest: every output, status and state word equal."""
-    ctrl = controller.generate("resolved", "fx", JR2)
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_portable_and_assembly_products_give_the_same_step(law):
+    """The generated step built with the host's 64-bit product and GCC's signed shifts and conversions, and with
+    the portable C99 forms (the ARMv6-M C product; -O2, -Os, not inlined) gives the same fuzz digest: every
+    output, status and state word equal."""
+    ctrl = controller.generate(law, "fx", JR2)
     ref, rc, err = ctools.fuzz(ctrl, 3000, 13)
     assert rc == 0, err
     for tag, flags in (("_pm", ["-O2", "-DRMC_FX_PORTABLE_ARITH"]), ("_pm_os", ["-Os", "-DRMC_FX_PORTABLE_ARITH"]),

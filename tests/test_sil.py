@@ -56,6 +56,13 @@ def test_sil_every_variant_on_every_preset_circle(robot):
     _matrix(robots.preset(robot), "resolved_fd", "circle")
 
 
+@pytest.mark.parametrize("robot", [p for p in PRESETS if p != "jr2"])
+def test_sil_fixed_exact_feedforward_on_every_preset_circle(robot):
+    """The exact feedforward's derivative chains are the deepest graph: its fixed-point formats must hold on
+    every preset (a noise estimate compounded over samples once gave ur3e's xi 4 fraction bits)."""
+    check_fixed(sil.run(robots.preset(robot), "resolved", "fx", T.SHAPES["circle"]))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("law", FLOAT_LAWS)
 @pytest.mark.parametrize("name", list(T.SHAPE_NAMES) + ["csv"])

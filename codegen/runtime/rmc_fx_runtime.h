@@ -45,19 +45,31 @@
 #endif
 
 /* Arithmetic is done on the two's-complement bit patterns as uint64_t (wrapping, defined) wherever the exact
- * result is known to fit, and converted back only for values in range: no signed overflow, no
- * implementation-defined shift or conversion, and no branch on the sign (gcc emits plain shifts). */
+ * result is known to fit, and converted back only for values in range: no signed overflow. The conversions back
+ * and the floor shifts are written in portable C99 (no implementation-defined shift or conversion); with GCC
+ * (and compilers that define __GNUC__) they are the plain conversion and the signed shift, which GCC documents
+ * as modulo 2^N and sign-extending: the same integers (the portable build is tested against it, see
+ * RMC_FX_PORTABLE_ARITH), and one ASRS where ARMv6-M code of the portable form takes five instructions. */
+#if defined(__GNUC__) && !defined(RMC_FX_PORTABLE_ARITH)
+#define RMC_FX_GNU_SHIFTS 1
+#endif
 
 /* the int64_t whose two's-complement bits are r */
 RMC_FX_LEAF int64_t rmc_fx_i64(uint64_t r)
 {
+#ifdef RMC_FX_GNU_SHIFTS
+    return (int64_t)r;
+#else
     return (r >> 63) ? -(int64_t)~r - 1 : (int64_t)r;
+#endif
 }
 
 /* floor(v / 2^s) of the value v with bits u: m is all ones for negative v, and ~(~u >> s) is the floor */
 RMC_FX_LEAF uint64_t rmc_fx_asr_bits(uint64_t u, unsigned s)
 {
-#if defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
+#if defined(RMC_FX_GNU_SHIFTS) && defined(__ARM_ARCH_6M__)
+    return (uint64_t)((int64_t)u >> (s >= 63u ? 63u : s));
+#elif defined(__ARM_ARCH_6M__) || defined(RMC_FX_PORTABLE_ARITH)
     uint64_t m = (uint64_t)0 - (u >> 63);
     return ((u ^ m) >> (s >= 63u ? 63u : s)) ^ m;
 #else
@@ -94,9 +106,23 @@ RMC_FX_INLINE int64_t rmc_fx_rshr64(int64_t x, unsigned s)
 /* floor(x / 2^s) for int32, the same way */
 RMC_FX_INLINE int32_t rmc_fx_asr32(int32_t x, unsigned s)
 {
+#ifdef RMC_FX_GNU_SHIFTS
+    return x >> (s >= 31u ? 31u : s);
+#else
     uint32_t u = (uint32_t)x, m = 0u - (u >> 31), r;
     r = ((u ^ m) >> (s >= 31u ? 31u : s)) ^ m;
     return (r >> 31) ? -(int32_t)~r - 1 : (int32_t)r;
+#endif
+}
+
+/* the int32_t whose two's-complement bits are u */
+RMC_FX_LEAF int32_t rmc_fx_i32(uint32_t u)
+{
+#ifdef RMC_FX_GNU_SHIFTS
+    return (int32_t)u;
+#else
+    return (u >> 31) ? -(int32_t)~u - 1 : (int32_t)u;
+#endif
 }
 
 /* the value with bits r (any int64) saturated to [-INT32_MAX, INT32_MAX], counting: in range exactly when
@@ -107,7 +133,7 @@ RMC_FX_LEAF int32_t rmc_fx_sat_bits(uint64_t r, uint32_t *sat)
 {
     uint32_t lo = (uint32_t)r;
     if (r + UINT64_C(0x7FFFFFFF) > UINT64_C(0xFFFFFFFE)) return rmc_fx_saturate((uint32_t)(r >> 63), sat);
-    return (lo >> 31) ? -(int32_t)~lo - 1 : (int32_t)lo;
+    return rmc_fx_i32(lo);
 }
 
 /* saturate to [-INT32_MAX, INT32_MAX], counting */
@@ -224,10 +250,12 @@ RMC_FX_INLINE int32_t rmc_fx_cvt(int32_t a, int d, uint32_t *sat)
         uint32_t u;
         if (a > lim || a < -lim) return rmc_fx_saturate((uint32_t)a >> 31, sat);
         u = (uint32_t)a << (unsigned)d;
-        return (u >> 31) ? -(int32_t)~u - 1 : (int32_t)u;
+        return rmc_fx_i32(u);
     }
     if (d <= -32) return 0;  /* |a| / 2^32 < 1/2, and -1/2 rounds up */
-    return rmc_fx_asr32(a, (unsigned)(-d)) + (int32_t)(((uint32_t)a >> (unsigned)(-d - 1)) & 1u);
+    if (d == -1) return rmc_fx_asr32(a, 1u) + (int32_t)((uint32_t)a & 1u);
+    /* floor((floor(a / 2^(k-1)) + 1) / 2) = floor(a / 2^k + 1/2): two shifts and an add, |a / 2^(k-1)| <= 2^30 */
+    return rmc_fx_asr32(rmc_fx_asr32(a, (unsigned)(-d - 1)) + 1, 1u);
 }
 
 /* (a*2^da + b*2^db) / 2^s, rounded once: da, db <= 31 (the exact sum fits: |sum| < 2^63) */
@@ -270,12 +298,6 @@ RMC_FX_INLINE int32_t rmc_fx_mul(int32_t a, int32_t b, unsigned s, uint32_t *sat
         return rmc_fx_sat_bits((v >> s) - ((uint64_t)1 << (63u - s)), sat);
     }
 #endif
-}
-
-/* the int32_t whose two's-complement bits are u */
-RMC_FX_LEAF int32_t rmc_fx_i32(uint32_t u)
-{
-    return (u >> 31) ? -(int32_t)~u - 1 : (int32_t)u;
 }
 
 /* a 2^d for 0 <= d <= 30 where the generator has proven |a 2^d| <= INT32_MAX (no check) */
@@ -329,7 +351,7 @@ RMC_FX_INLINE int32_t rmc_fx_mul3(int32_t a, int32_t b, unsigned s)
 #endif
     top = ah * bh + rmc_fx_asr32(ah * bl, 16u) + rmc_fx_asr32(al * bh, 16u) + 1;
     if (s == 32u) return top;
-    return rmc_fx_asr32(top, s - 32u) + (int32_t)(((uint32_t)top >> (s - 33u)) & 1u);
+    return rmc_fx_asr32(rmc_fx_asr32(top, s - 33u) + 1, 1u);  /* rounded as in rmc_fx_cvt */
 }
 
 /* Unsigned top words in 32-bit arithmetic, for the kernels (bounds in codegen/kernels.py). ARMv6-M has no long
