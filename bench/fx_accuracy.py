@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from bench.results import machine, write_section
-from rmc.codegen import controller, domain, fixed, graph, ranges
-from rmc.host import ccontroller, ctools, sil
+from rmc.codegen import budget, controller, domain, fixed, graph, ranges
+from rmc.host import budgetcheck, ccontroller, ctools, sil
 from rmc.model import contract
 from rmc.model import robot as robots
 from rmc.model import trajectories as T
@@ -72,6 +72,32 @@ def loops(law):
     return rows
 
 
+def budget_report(law):
+    """(markdown lines, data): the error budget per output and the check on fresh in-domain samples."""
+    b = fixed.plan(law, ROBOT).budget
+    checks, compared, (flips, unexplained) = budgetcheck.check(law, ROBOT)
+    worst = {}
+    for r, c in zip([r for r in b.rows if r.kind != "compare"], checks):
+        w = worst.setdefault(budget.group(r), [0.0, 0.0])
+        w[0], w[1] = max(w[0], c.worst), max(w[1], c.worst_ratio)
+    md = [f"#### Error budget ({law})", "",
+          f"Predicted bound: {budget.METHOD}; {b.samples} samples. Check: {compared} fresh in-domain task samples "
+          f"(seed {budgetcheck.FRESH_SEED}, which the generator never sees), the C at the integer inputs against the "
+          f"law's Function at the values they represent; status flips {flips}, of them unexplained by a comparison "
+          f"within its operands' budget {unexplained}.", "",
+          "| output | budget | predicted bound | floor | met | worst error on fresh samples | worst / bound |",
+          "|---|---:|---:|---:|---|---:|---:|"]
+    rows = []
+    for name, g in b.summary().items():
+        w = worst.get(name, [float("nan")] * 2)
+        md.append(f"| {name} | {g['budget']:.2g} | {g['predicted']:.2g} | {g['floor']:.2g} | "
+                  f"{'yes' if g['met'] else 'no'} | {w[0]:.2g} | {w[1]:.2f} |")
+        rows.append(dict(g, output=name, worst=w[0], worst_ratio=w[1]))
+    md += ["", f"Every output within its predicted bound: {'yes' if all(c.within for c in checks) else 'NO'}.", ""]
+    return md, {"rows": rows, "compared": compared, "flips": flips, "unexplained_flips": unexplained,
+                "all_within": all(c.within for c in checks), "cost_model_cycles": b.cost}
+
+
 def law_report(law):
     """(markdown lines, data) of one fixed-point law."""
     ctrl = controller.generate(law, "fx", ROBOT)
@@ -95,8 +121,7 @@ def law_report(law):
            f"{r['pos_rms_diff_mm']:.3g} | {r['orient_rms_diff_rad']:.3g} | {r['saturations']} |" for r in rows]
     md += ["", "Targets: joint target err <= 1e-4 rad, pos RMS diff <= 0.1 mm, orientation RMS diff <= 1e-3 rad, "
            "saturations = 0.", "",
-           "No error bound for the whole step is computed (interval bounds are on values, not on rounding "
-           "error): the whole-step figures are measured only.", "",
+           "The error budget below predicts a bound per output; these whole-step figures are measured.", "",
            f"#### Range analysis ({law})", "",
            f"{rng['arithmetic_nodes']} arithmetic nodes: {rng['proven']} with interval-arithmetic bounds (proven on "
            "the whole declared domain, given the saturation range of sampled nodes upstream), "
@@ -117,7 +142,10 @@ def law_report(law):
         md += ["Cortex-M0+ object sizes (bytes of text; arm-none-eabi-gcc -mcpu=cortex-m0plus -mthumb): " +
                "; ".join(f"{opt}: " + ", ".join(f"{k} {v['text']}" for k, v in s.items()) for opt, s in sizes.items())
                + ".", ""]
-    return md, {"loops": rows, "fuzz": fuzz, "fuzz_exit": frc, "ranges": rng, "ops": ops, "m0plus_sizes": sizes}
+    budget_md, budget_data = budget_report(law)
+    md += budget_md
+    return md, {"loops": rows, "fuzz": fuzz, "fuzz_exit": frc, "ranges": rng, "ops": ops, "m0plus_sizes": sizes,
+                "error_budget": budget_data}
 
 
 def main():

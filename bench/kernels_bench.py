@@ -76,7 +76,7 @@ def main():
                     f"{m0['min']}/{m0['mean']}/{m0['max']} | {m3['min']}/{m3['mean']}/{m3['max']} | "
                     f"{m0['stack_bytes']} | {target.function_bytes(k)} | "
                     f"{' '.join(f'{d}/{n:,}' for n, d in exact.values())} |")
-    md = ["## Runtime kernels: accuracy tiers (issue 13)", "",
+    md = ["## Runtime kernels: accuracy tiers", "",
           f"Machine: {machine()}; revision {git_revision()}. The description every consumer reads is "
           "`codegen/kernels.py` (formats, stated bound, recorded cycles); this table remeasures it.", "",
           "Worst error against libm (double; long double for sqrt and div) on the host, -O2 build: "

@@ -245,6 +245,19 @@ static const rmc_kt_entry *find(const char *name)
     exit(2);
 }
 
+/* a result with no inputs seen yet, for kernel e at the stated absolute and relative bounds */
+static result started(const rmc_kt_entry *e, const char *abs_bound, const char *rel_bound)
+{
+    result r;
+    memset(&r, 0, sizeof r);
+    r.name = e->name;
+    r.family = e->family;
+    r.f = family_of(e->family);
+    r.abs_bound = atof(abs_bound);
+    r.rel_bound = atof(rel_bound);
+    return r;
+}
+
 static void check(const rmc_kt_entry *e, result *r, long n)
 {
     long k = 0;
@@ -298,13 +311,7 @@ int main(int argc, char **argv)
     if (argc >= 3 && !strcmp(argv[1], "sweep") && (argc - 3) % 3 == 0) {
         for (a = 3; a < argc; a += 3) {
             const rmc_kt_entry *e = find(argv[a]);
-            result r;
-            memset(&r, 0, sizeof r);
-            r.name = e->name;
-            r.family = e->family;
-            r.f = family_of(e->family);
-            r.abs_bound = atof(argv[a + 1]);
-            r.rel_bound = atof(argv[a + 2]);
+            result r = started(e, argv[a + 1], argv[a + 2]);
             if (!sweep(e, &r, (uint64_t)atol(argv[2]))) { fprintf(stderr, "%s takes two arguments\n", e->name); return 2; }
             print_result(&r);
             failed |= r.violations != 0;
@@ -318,13 +325,7 @@ int main(int argc, char **argv)
     }
     for (a = 3; a < argc; a += 5) {
         const rmc_kt_entry *e = find(argv[a]);
-        result r;
-        memset(&r, 0, sizeof r);
-        r.name = e->name;
-        r.family = e->family;
-        r.f = family_of(e->family);
-        r.abs_bound = atof(argv[a + 1]);
-        r.rel_bound = atof(argv[a + 2]);
+        result r = started(e, argv[a + 1], argv[a + 2]);
         r.slo = atoi(argv[a + 3]);
         r.shi = atoi(argv[a + 4]);
         rng = 0x9E3779B97F4A7C15u;
