@@ -13,6 +13,8 @@ import pathlib
 import re
 from functools import lru_cache
 
+from rmc import files
+
 try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
@@ -259,16 +261,10 @@ def load(spec):
     if isinstance(spec, Robot):
         return spec
     spec = str(spec)
-    if spec in preset_names():
+    text = files.text_unless_named(spec, preset_names(), "robot", "preset", RobotError)
+    if text is None:
         return preset(spec)
-    path = pathlib.Path(spec)
-    if not path.exists():
-        raise RobotError(f"robot {spec!r} is neither a preset ({', '.join(preset_names())}) nor an existing file")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise RobotError(f"cannot read robot file {spec}: {getattr(e, 'strerror', None) or e}") from None
-    return parse(text, where=f"robot file {spec}", origin=str(path))
+    return parse(text, where=f"robot file {spec}", origin=str(pathlib.Path(spec)))
 
 
 def default():

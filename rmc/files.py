@@ -68,3 +68,18 @@ def check_writable_dir(path, what):
         raise OSError(f"{what}: cannot write in {str(path)!r}: {e.strerror}") from None
     os.close(fd)
     os.unlink(probe)
+
+
+def text_unless_named(spec, names, what, named, error):
+    """A command line's NAME|FILE (--robot, --plant): None where spec is one of names, else the text of the file
+    it names. error(message) where it is neither, or where the file cannot be read; what and named word the
+    messages ("robot", "preset")."""
+    if spec in names:
+        return None
+    path = pathlib.Path(spec)
+    if not path.is_file():
+        raise error(f"{what} {spec!r} is neither a {named} ({', '.join(names)}) nor an existing file")
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise error(f"cannot read {what} file {spec}: {getattr(e, 'strerror', None) or e}") from None

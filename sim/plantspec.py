@@ -13,6 +13,8 @@ from dataclasses import dataclass, fields, replace
 import math
 import pathlib
 
+from rmc import files
+
 try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
@@ -260,16 +262,10 @@ def load(spec):
     if isinstance(spec, PlantSpec):
         return spec
     spec = str(spec)
-    if spec in profile_names():
+    text = files.text_unless_named(spec, profile_names(), "plant", "profile", PlantError)
+    if text is None:
         return profile(spec)
-    path = pathlib.Path(spec)
-    if not path.is_file():
-        raise PlantError(f"plant {spec!r} is neither a profile ({', '.join(profile_names())}) nor an existing file")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise PlantError(f"cannot read plant file {spec}: {getattr(e, 'strerror', None) or e}") from None
-    return parse(text, where=f"plant file {spec}", default_name=path.stem)
+    return parse(text, where=f"plant file {spec}", default_name=pathlib.Path(spec).stem)
 
 
 KINEMATIC = PlantSpec()
