@@ -26,7 +26,7 @@ MUL3_MAX_SHIFT = 4           # the 3-MULS top word shifted left by at most 4 (it
 
 # ARMv6-M cycles inside a step at -O2 (measured on the emulator's timing model, see docs/fixed-point.md)
 COST = {"add32": 5, "add32s": 9, "add64": 39, "mul3": 18, "mul64": 50, "cvt": 3, "cmp32": 3, "cmp64": 20,
-        "select": 4}
+        "select": 4, "wrap": 30, "ceil": 10, "not": 2, "and": 4, "or": 4, "if_else_zero": 4}
 
 ANGLE_FRAC, UNIT_FRAC = 29, 30  # the kernels' angle results are Q29, their unit arguments and sin/cos Q30
 BAM_ERROR_TURNS = 2 ** -30    # rmc_fx_bam: 2^-30 turn + 2.4e-10 |angle|
@@ -47,6 +47,12 @@ def lsb(f):
 
 def lit(i):
     return f"INT32_C({i})" if i >= 0 else f"-INT32_C({-i})"
+
+
+def cvt_expr(expr, d):
+    """expr (an int32 C expression) moved by d fraction bits: rmc_fx_cvt, saturating and counted."""
+    assert d <= 31, "format change by more than 31 bits would overflow the 64-bit alignment"
+    return expr if d == 0 else f"rmc_fx_cvt({expr}, {d}, &sat)"
 
 
 def const_int(value, f):
@@ -102,10 +108,10 @@ class Graph:
         if d == 0:
             return v(j), 0.0
         if d < 0:
-            return f"rmc_fx_cvt({v(j)}, {d}, &sat)", (lsb(f) / 2 if self.grain[j] > f else 0.0)
+            return cvt_expr(v(j), d), (lsb(f) / 2 if self.grain[j] > f else 0.0)
         if self.fits(j, f):
             return f"rmc_fx_shl({v(j)}, {d}u)", 0.0
-        return f"rmc_fx_cvt({v(j)}, {d}, &sat)", 0.0
+        return cvt_expr(v(j), d), 0.0
 
     def shift_proven(self, j, f):
         """Converting node j to f needs no saturation check (a right shift, or a left shift proven to fit)."""
@@ -249,9 +255,7 @@ def _minmax_options(g, k):
 def _kernel_out(g, k, call, f_kernel):
     """A kernel's result (at f_kernel bits) put at the node's format: expression and rounding error."""
     fo = g.fr[k]
-    if fo >= f_kernel:
-        return (call if fo == f_kernel else f"rmc_fx_cvt({call}, {fo - f_kernel}, &sat)"), 0.0
-    return f"rmc_fx_cvt({call}, {fo - f_kernel}, &sat)", lsb(fo) / 2
+    return cvt_expr(call, fo - f_kernel), (lsb(fo) / 2 if fo < f_kernel else 0.0)
 
 
 def _tiers(g, k, family, own_error, emit_of, charges=None):
@@ -358,27 +362,25 @@ def options(g, k):
         own = turns * lsb(fw) + (lsb(fo) / 2 if fo < fw else 0.0)
         errors = {k: own}
         _charge(errors, a[0], x_err)
-        return [Option("wrap", 30, errors, lambda v: f"rmc_fx_wrap({g.convert(a[0], fw, v)[0]}, {fw}, {fo}, &sat)")]
+        return [Option("wrap", COST["wrap"], errors,
+                       lambda v: f"rmc_fx_wrap({g.convert(a[0], fw, v)[0]}, {fw}, {fo}, &sat)")]
     if op == "ceil":
         fa = g.fr[a[0]]
         if fa > 0:
-            return [Option("ceil", 10, {}, lambda v: _cvt_expr(f"rmc_fx_ceil_int({v(a[0])}, {fa}u)", fo))]
-        return [Option("ceil", 3, {}, lambda v: g.convert(a[0], fo, v)[0])]
+            return [Option("ceil", COST["ceil"], {}, lambda v: cvt_expr(f"rmc_fx_ceil_int({v(a[0])}, {fa}u)", fo))]
+        return [Option("ceil", COST["cvt"], {}, lambda v: g.convert(a[0], fo, v)[0])]
     if op in ("fmin", "fmax"):
         return _minmax_options(g, k)
     if op == "not":
-        return [Option(op, 2, {}, lambda v: f"(int32_t)({v(a[0])} == 0)")]
+        return [Option(op, COST[op], {}, lambda v: f"(int32_t)({v(a[0])} == 0)")]
     if op in ("and", "or"):
-        return [Option(op, 4, {}, lambda v: f"(int32_t)({v(a[0])} != 0 {'&&' if op == 'and' else '||'} {v(a[1])} != 0)")]
+        sym = "&&" if op == "and" else "||"
+        return [Option(op, COST[op], {}, lambda v: f"(int32_t)({v(a[0])} != 0 {sym} {v(a[1])} != 0)")]
     if op == "if_else_zero":
         e = g.convert(a[1], fo, str)[1]
-        return [Option(op, 4, {a[1]: e} if e else {},
+        return [Option(op, COST[op], {a[1]: e} if e else {},
                        lambda v: f"{v(a[0])} != 0 ? {g.convert(a[1], fo, v)[0]} : 0")]
     raise ValueError(f"fixed point: op {op!r} is not supported")
-
-
-def _cvt_expr(expr, d):
-    return expr if d == 0 else f"rmc_fx_cvt({expr}, {d}, &sat)"
 
 
 def angle_argument(g, j):

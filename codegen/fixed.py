@@ -68,15 +68,6 @@ def plan(law_name, robot, budgets=(), n_samples=SAMPLES):
     return Plan(law, robot, dom, ns, rs, out_frac, kept, b, chosen)
 
 
-def _int(v, frac):
-    return int(round(v * 2.0 ** frac))
-
-
-def _cvt(expr, d):
-    assert d <= 31, "format change by more than 31 bits would overflow the 64-bit alignment"
-    return expr if d == 0 else f"rmc_fx_cvt({expr}, {d}, &sat)"
-
-
 def _namer(ns, fr):
     """v(j): the C name of node j's value (a constant's literal at its own format)."""
     def v(j):
@@ -106,7 +97,7 @@ def node_statements(p):
                 lines, sin, cos = p.chosen[k].emit(v, f"sc{k}")
                 sincos[a[0]] = {"sin": sin, "cos": cos}
                 yield from lines
-            e = _cvt(sincos[a[0]][op], fo - arith.UNIT_FRAC)
+            e = arith.cvt_expr(sincos[a[0]][op], fo - arith.UNIT_FRAC)
         else:
             e = p.chosen[k].emit(v)
         yield f"const int32_t v{k} = {e};"
@@ -167,13 +158,15 @@ def _init(p):
     body = ["    if (!s) return;"]
     for elem, value in cheader.initial_values(p.law):
         name = elem.split("[")[0]
-        body.append(f"    s->{elem} = {int(value) if name not in fracs else arith.lit(_int(value, fracs[name]))};")
+        literal = int(value) if name not in fracs else arith.lit(arith.const_int(value, fracs[name]))
+        body.append(f"    s->{elem} = {literal};")
     return [f"void {pre}_init({pre}_state *s)", "{"] + body + ["}", ""]
 
 
 def _reset(p, indent):
     fracs = p.formats()
-    return [f"{indent}s->{name} = {arith.lit(_int(v, fracs[name]))};" for name, v in sorted(p.law.reset_on_safe.items())]
+    return [f"{indent}s->{name} = {arith.lit(arith.const_int(v, fracs[name]))};"
+            for name, v in sorted(p.law.reset_on_safe.items())]
 
 
 def _safe_command(p):
@@ -185,7 +178,7 @@ def _safe_command(p):
             lines.append(f"out->{elem} = 0;")
         else:
             field, out_field = src.split("[")[0], elem.split("[")[0]
-            lines.append(f"out->{elem} = {_cvt('x_' + src, fracs[out_field] - fracs[field])};")
+            lines.append(f"out->{elem} = {arith.cvt_expr('x_' + src, fracs[out_field] - fracs[field])};")
     return lines
 
 
@@ -237,7 +230,7 @@ def _outputs(p):
             lines.append(f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {max(p.ranges[src].frac, 0)}u);")
             continue
         name = target[1]
-        value = _cvt(v(src), fracs[name] - p.ranges[src].frac)
+        value = arith.cvt_expr(v(src), fracs[name] - p.ranges[src].frac)
         if target[0] == "out":
             lines.append(f"out->{name}[{n.output[1]}] = {value};")
     return lines
@@ -259,7 +252,7 @@ def _write_next(p):
         src, name = n.args[0], target[1]
         assert max(abs(p.ranges[src].lo), abs(p.ranges[src].hi)) * 2.0 ** fracs[name] < 2 ** 31 - 1, name
         elem = f"s->{name}[{n.output[1]}]" if p.law.field(name).size else f"s->{name}"
-        lines.append(f"        {elem} = {_cvt(v(src), fracs[name] - p.ranges[src].frac)};")
+        lines.append(f"        {elem} = {arith.cvt_expr(v(src), fracs[name] - p.ranges[src].frac)};")
     return lines
 
 
