@@ -181,29 +181,33 @@ def _backprop(ns, val, seeds):
     return adj
 
 
-def sensitivities(ns, dom, seeds, n_samples=N_SAMPLES, seed=SEED, signed=False):
-    """(A[row, node, sample] = |d row / d node| at each task sample (float32; with its sign if signed), the
-    samples' node values)."""
+def task_values(ns, dom, n_samples=N_SAMPLES, seed=SEED):
+    """Every node's values at n_samples in-domain task samples (codegen/ranges.py's sampling): a list of arrays."""
     rng = np.random.RandomState(seed)
-    blocks, kept, count = [], [], 0
+    kept, count = [], 0
     while count < n_samples:
         inputs = ranges.consistent_history(ns, ranges.sample_inputs(CHUNK, rng, dom), rng, dom)
         val = ranges.evaluate_np(ns, inputs)
         mask = ranges.task_mask(ns, val, inputs, dom)
         mask &= np.cumsum(mask) <= n_samples - count
-        if not mask.any():
-            continue
-        val = [v[mask] for v in val]
-        m = int(mask.sum())
-        A = np.zeros((len(seeds), len(ns), m), dtype=np.float32)
-        for k, a in enumerate(_backprop(ns, val, seeds)):
+        if mask.any():
+            kept.append([v[mask] for v in val])
+            count += int(mask.sum())
+    return [np.concatenate([v[k] for v in kept]) for k in range(len(ns))]
+
+
+def sensitivities(ns, values, seeds, signed=False):
+    """A[row, node, sample] = |d row / d node| at each sample of values (float32; with its sign if signed),
+    backpropagated CHUNK samples at a time."""
+    m = len(values[0])
+    A = np.zeros((len(seeds), len(ns), m), dtype=np.float32)
+    for start in range(0, m, CHUNK):
+        part = [v[start:start + CHUNK] for v in values]
+        for k, a in enumerate(_backprop(ns, part, seeds)):
             if a is not None:
-                A[:, k, :] = np.nan_to_num(a if signed else np.abs(a), nan=0.0, posinf=0.0, neginf=0.0)
-        blocks.append(A)
-        kept.append(val)
-        count += m
-    values = [np.concatenate([v[k] for v in kept]) for k in range(len(ns))]
-    return np.concatenate(blocks, axis=2), values
+                A[:, k, start:start + CHUNK] = np.nan_to_num(a if signed else np.abs(a), nan=0.0, posinf=0.0,
+                                                              neginf=0.0)
+    return A
 
 
 # ---------------------------------------------------------------- rows
@@ -223,12 +227,12 @@ def _output_rows(law, f, ns, budgets):
     return rows, nexts
 
 
-def _next_budgets(ns, dom, rows, nexts, n_samples, seed, xi_budget):
+def _next_budgets(ns, dom, values, rows, nexts, xi_budget):
     """Each stored value's share of half of xi's budget, through the next step's sensitivity to it. Stored
     elements written from the same node (the held heading and eta_d's heading) carry the same error: their
     sensitivities add with their signs at each sample before the largest magnitude is taken."""
     xi = [r.node for r in rows if r.field == "xi"]
-    G, _ = sensitivities(ns, dom, xi, n_samples, seed, signed=True)
+    G = sensitivities(ns, values, xi, signed=True)
     groups = {}
     for r in nexts:
         groups.setdefault(ns[r.node].args[0], []).append(r)
@@ -349,12 +353,10 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, budgets=None, n_s
     g = arith.Graph(nodes, node_ranges)
     f = law.function(robot)
     rows, nexts = _output_rows(law, f, nodes, budgets)
-    A, values = sensitivities(nodes, dom, [r.node for r in rows + nexts], n_samples, seed)
-    nexts = _next_budgets(nodes, dom, rows, nexts, n_samples, seed, budgets["xi"])
-    compare = _compare_rows(g, values)
-    if compare:
-        A = np.concatenate([A, sensitivities(nodes, dom, [r.node for r in compare], n_samples, seed)[0]])
-    rows = rows + nexts + compare
+    values = task_values(nodes, dom, n_samples, seed)
+    nexts = _next_budgets(nodes, dom, values, rows, nexts, budgets["xi"])
+    rows = rows + nexts + _compare_rows(g, values)
+    A = sensitivities(nodes, values, [r.node for r in rows])
     field_frac = dict(out_frac, **{r.field: dom.frac(r.field) for r in nexts})  # the state as stored
     opts, pick, P, F = allocate(g, rows, A, field_frac)
     pred, floor = P.max(axis=1), F.max(axis=1)

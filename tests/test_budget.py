@@ -52,7 +52,8 @@ def casadi_jacobian(p, rows):
 def test_reverse_mode_sensitivities_equal_casadi_jacobian(law):
     p = fixed.plan(law, JR2)
     rows = [r.node for r in p.budget.rows if r.kind == "out"][::3]
-    A, values = budget.sensitivities(p.nodes, p.dom, rows, n_samples=40, seed=3)
+    values = budget.task_values(p.nodes, p.dom, n_samples=40, seed=3)
+    A = budget.sensitivities(p.nodes, values, rows)
     J = casadi_jacobian(p, rows)
     inputs = {k: n.input for k, n in enumerate(p.nodes) if n.op == "input"}
     # the CasADi graph perturbs every node but constants, outputs and comparisons (exact: no rounding to carry)
@@ -96,7 +97,7 @@ def test_allocation_meets_every_target_it_can(law):
     p = fixed.plan(law, JR2)
     b = p.budget
     g = arith.Graph(p.nodes, p.ranges)
-    A, _ = budget.sensitivities(p.nodes, p.dom, [r.node for r in b.rows])
+    A = budget.sensitivities(p.nodes, budget.task_values(p.nodes, p.dom), [r.node for r in b.rows])
     opts, pick, P, F = budget.allocate(g, list(b.rows), A, p.formats())
     target = np.maximum(np.array([r.budget for r in b.rows])[:, None], budget.FLOOR_FACTOR * F)
     ok = (P <= target * (1 + 1e-9)) | (P <= F * (1 + 1e-6))
