@@ -183,17 +183,7 @@ def _backprop(ns, val, seeds):
 
 def task_values(ns, dom, n_samples=N_SAMPLES, seed=SEED):
     """Every node's values at n_samples in-domain task samples (codegen/ranges.py's sampling): a list of arrays."""
-    rng = np.random.RandomState(seed)
-    kept, count = [], 0
-    while count < n_samples:
-        inputs = ranges.consistent_history(ns, ranges.sample_inputs(CHUNK, rng, dom), rng, dom)
-        val = ranges.evaluate_np(ns, inputs)
-        mask = ranges.task_mask(ns, val, inputs, dom)
-        mask &= np.cumsum(mask) <= n_samples - count
-        if mask.any():
-            kept.append([v[mask] for v in val])
-            count += int(mask.sum())
-    return [np.concatenate([v[k] for v in kept]) for k in range(len(ns))]
+    return ranges.task_samples(ns, dom, n_samples, seed, CHUNK)[1]
 
 
 def sensitivities(ns, values, seeds, signed=False):

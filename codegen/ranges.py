@@ -323,6 +323,24 @@ def _slow_turns(inputs, dom, slow, rng):
     rdd[:, :2] *= np.minimum(scale, 1.0)[:, None]
 
 
+def task_samples(ns, dom, n, seed, chunk):
+    """(inputs, node values) at n in-domain task samples: sample_inputs with consistent histories, drawn chunk at
+    a time from RandomState(seed) and kept where task_mask holds; each a list of arrays."""
+    rng = np.random.RandomState(seed)
+    inputs, values, count = [], [], 0
+    while count < n:
+        x = consistent_history(ns, sample_inputs(chunk, rng, dom), rng, dom)
+        val = evaluate_np(ns, x)
+        mask = task_mask(ns, val, x, dom)
+        mask &= np.cumsum(mask) <= n - count
+        if mask.any():
+            inputs.append([v[mask] for v in x])
+            values.append([v[mask] for v in val])
+            count += int(mask.sum())
+    return ([np.concatenate([b[i] for b in inputs]) for i in range(len(dom.names))],
+            [np.concatenate([b[k] for b in values]) for k in range(len(ns))])
+
+
 def task_mask(ns, val, inputs, dom):
     """In-domain samples inside the task margins: reachable, away from wrist/elbow singularity, bounded heading rate
     and (resolved_fd) a history inside the history margins where it is used."""

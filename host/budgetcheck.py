@@ -38,18 +38,6 @@ class RowCheck:
         return self.worst_ratio <= 1.0
 
 
-def _samples(p, n, seed):
-    rng = np.random.RandomState(seed)
-    out, count = [], 0
-    while count < n:
-        inputs = ranges.consistent_history(p.nodes, ranges.sample_inputs(2000, rng, p.dom), rng, p.dom)
-        mask = ranges.task_mask(p.nodes, ranges.evaluate_np(p.nodes, inputs), inputs, p.dom)
-        mask &= np.cumsum(mask) <= n - count
-        out.append([x[mask] for x in inputs])
-        count += int(mask.sum())
-    return [np.concatenate([b[i] for b in out]) for i in range(len(p.dom.names))]
-
-
 def _represented(codec, dom, inputs):
     """The inputs as the C's integers (kept inside the declared domain: a sample on its edge may round past the
     header's integer bound), and the values those integers represent."""
@@ -115,7 +103,7 @@ def check(law_name, robot, n=10000, seed=FRESH_SEED):
     own rounding: the bound each limited sample is held to."""
     p = fixed.plan(law_name, robot)
     c = ccontroller.CController(controller.generate(law_name, "fx", robot))
-    inputs = _samples(p, n, seed)
+    inputs = ranges.task_samples(p.nodes, p.dom, n, seed, chunk=2000)[0]
     ints, values = _represented(c.codec, p.dom, inputs)
     ref = _reference(p, values)
     got, status = _c_outputs(p, c, ints, len(values[0]))
