@@ -91,7 +91,7 @@ def main():
           " | M0+ bytes | differing M0+ M3 |",
           "|---|---|---|---|---|---|---|---|---|---|---|"] + rows
     md += ["", "Units: rad (Q29 results), value (Q30 sin/cos), lsb of the result's format plus a part relative to "
-           "|exact|. The issue's study (M0+ -O2) measured sin+cos 153 cycles at 4e-6 and 273 at 9e-9, atan2 272 at "
+           "|exact|. A prototype study (M0+ -O2) measured sin+cos 153 cycles at 4e-6 and 273 at 9e-9, atan2 272 at "
            "1.5e-6 and 391 at 1.4e-8, acos 211-507, a 28-bit isqrt 297.", "",
            f"Benchmark time {time.time() - t0:.0f} s."]
     write_section("kernels", "\n".join(md), json.loads(json.dumps(data)))

@@ -1,6 +1,6 @@
 """Benchmark: Monte-Carlo studies and the speed of the closed loop.
 
-1. Speed, side by side in one process: today's closed loop (rmc.sim.loop.simulate with the Python reference) for
+1. Speed, side by side in one process: the Python closed loop (rmc.sim.loop.simulate with the Python reference) for
    one run; the same run with the C loop (generated step and plant in C, host/closedloop.py); a batch of 1000
    Monte-Carlo runs of it (threads over the cores). Goals: the C run at least 10x faster than the Python run; the
    1000-run batch at most 30 times one C run.
@@ -118,7 +118,7 @@ def main():
           f"machine's two cores may be shared with other work (wall times).", "",
           "### Speed (eight, resolved law, kinematic plant, seed 0, 8000 control steps)", "",
           "| run | wall time (s) |", "|---|---:|",
-          f"| today's closed loop: Python reference and Python plant (`loop.simulate`), best of 2 | "
+          f"| the Python closed loop: Python reference and Python plant (`loop.simulate`), best of 2 | "
           f"{sp['python_run_s']:.2f} |",
           f"| the same run in the C loop (generated step and plant, `closedloop.Engine`, set-up included), best "
           f"of 5 | {sp['c_run_s']:.4f} |",

@@ -2,7 +2,7 @@
 measurements and the benchmark read.
 
 A kernel is an out-of-line runtime function for one mathematical function (`family`) at one accuracy `tier`:
-"exact" (64-bit arithmetic, today's kernels), "hi" and "lo" (32-bit arithmetic only: two or three MULS per product on
+"exact" (64-bit intermediates), "hi" and "lo" (32-bit arithmetic only: two or three MULS per product on
 ARMv6-M). For each: its C signature, the runtime file that defines it, its argument and result formats, its stated
 error bound and its measured cost. The generator picks per node the cheapest kernel of a family whose bound fits the
 node's budget (`choose`); tests/test_kernels.py holds every kernel to its bound against libm (host, under the

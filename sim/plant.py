@@ -221,7 +221,7 @@ class Plant:
     def run(self, n_steps):
         """Advance n_steps plant steps under the commands issued. Returns (eta after each step (n, 9), actuator
         velocity over each step (n, 10))."""
-        if self.spec.kinematic:  # today's plant, arithmetic unchanged
+        if self.spec.kinematic:  # the kinematic plant: velocities follow the command at once
             kappa = self.pending.pop()[1]
             self.step_index += n_steps
             velocity = np.tile(kappa, (n_steps, 1))

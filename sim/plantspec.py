@@ -1,7 +1,7 @@
 """The plant description: every parameter of the simulated robot's actuators, sensing and randomness, as one value.
 
 A plant is a TOML file (sim/plants/ holds the named profiles; `--plant NAME|FILE`). Every key is optional and
-defaults to the kinematic profile's value (today's plant: velocities follow the command at once, no latency, exact
+defaults to the kinematic profile's value (the kinematic plant: velocities follow the command at once, no latency, exact
 sensing). A file with an unknown key, a value of the wrong type or size, a non-finite or negative value, or a
 latency that is not a whole number of plant steps is refused with PlantError naming the key.
 
@@ -63,7 +63,7 @@ class PlantSpec:
 
     @property
     def kinematic(self):
-        """Today's plant: no actuator state, no latency, exact sensing, common scaling, no joint limits."""
+        """The kinematic plant: no actuator state, no latency, exact sensing, common scaling, no joint limits."""
         return (not self.dynamic and self.velocity_limit == "scale" and self.measurement_latency == 0
                 and self.actuation_latency == 0 and not self.noisy and not self.odometry and not self.joint_limited)
 

@@ -110,7 +110,7 @@ def test_noise_on_the_seen_pose_has_the_stated_spread_and_ideal_removes_it():
 
 
 def test_plant_steps_with_no_actuator_dynamics_equal_the_kinematic_plant():
-    """A non-kinematic description without dynamics (only clipping) moves the robot exactly as today's plant."""
+    """A non-kinematic description without dynamics (only clipping) moves the robot exactly as the kinematic plant."""
     xi = np.array([0.3, -0.2, 0.4, 0.1, 0.2, 0.3, -0.1, -0.2, -0.3])
     kappa = K.allocation_matrix(JR2) @ xi
     a, b = make(ideal=False), make(ideal=False, velocity_limit="clip")
