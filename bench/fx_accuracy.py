@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from bench.results import machine, write_section
-from rmc.codegen import budget, controller, domain, fixed, graph, ranges
+from rmc.codegen import budget, controller, domain, fixed, graph, ranges, readme
 from rmc.host import budgetcheck, ccontroller, ctools, sil
 from rmc.model import contract
 from rmc.model import robot as robots
@@ -85,13 +85,13 @@ def budget_report(law):
           f"(seed {budgetcheck.FRESH_SEED}, which the generator never sees), the C at the integer inputs against the "
           f"law's Function at the values they represent; status flips {flips}, of them unexplained by a comparison "
           f"within its operands' budget {unexplained}.", "",
-          "| output | budget | predicted bound | floor | met | worst error on fresh samples | worst / bound |",
-          "|---|---:|---:|---:|---|---:|---:|"]
+          "| output | budget | budgeted part | floor | met | predicted bound (whole step) | worst error on fresh samples "
+          "| worst / bound |", "|---|---:|---:|---:|---|---:|---:|---:|"]
     rows = []
     for name, g in b.summary().items():
         w = worst.get(name, [float("nan")] * 2)
-        md.append(f"| {name} | {g['budget']:.2g} | {g['predicted']:.2g} | {g['floor']:.2g} | "
-                  f"{'yes' if g['met'] else 'no'} | {w[0]:.2g} | {w[1]:.2f} |")
+        md.append(f"| {name} | {readme.budget_text(g['budget'])} | {g['budgeted']:.2g} | {g['floor']:.2g} | "
+                  f"{'yes' if g['met'] else 'no'} | {g['predicted']:.2g} | {w[0]:.2g} | {w[1]:.2f} |")
         rows.append(dict(g, output=name, worst=w[0], worst_ratio=w[1]))
     md += ["", f"Every output within its predicted bound: {'yes' if all(c.within for c in checks) else 'NO'}.", ""]
     return md, {"rows": rows, "compared": compared, "flips": flips, "unexplained_flips": unexplained,

@@ -69,29 +69,34 @@ class Row:
 class Budget:
     tiers: tuple        # chosen Option tier per node (None where the node has no choice)
     rows: tuple         # Row
-    predicted: tuple    # per row: the predicted bound of the step's own arithmetic
+    predicted: tuple    # per row: the predicted bound of the step's own arithmetic (of the whole step)
     interface: tuple    # per row: what the inputs' quantization adds against a real-valued reference
-    floor: tuple        # per row: the prediction with every node at its most accurate Option
-    met: bool           # every row's prediction within its budget
+    floor: tuple        # per row: the budgeted part with every node at its most accurate Option
+    met: bool           # every row's budgeted part within its budget
     cost: float         # ARMv6-M cycles of the chosen Options (the model of codegen/arith.py)
     samples: int        # task samples the sensitivities come from
     budgets: dict = None  # the kinds' budgets it was made for (BUDGETS with the caller's values)
+    budgeted: tuple = None  # per row: the part of predicted its budget holds (without the errors that telescope
+                            # in a history difference, codegen/budget.py _history)
 
     def summary(self):
-        """Per output group (eta_d base, heading and joints; xi; each next-state field): the largest budget,
-        predicted bound, floor and interface term of its elements (SI), and whether every element meets its
+        """Per output group (eta_d base, heading and joints; xi; each next-state field): the largest budget (None
+        for a stored element with no sampled effect on the next step), budgeted part, predicted bound of the whole
+        step, floor and interface term of its elements (SI), and whether every element's budgeted part meets its
         budget. What is proven and what sampled: see METHOD."""
         out = {}
-        for r, p, f, i in zip(self.rows, self.predicted, self.floor, self.interface):
-            if r.kind == "compare" or not math.isfinite(r.budget):
+        keys = ("budget", "budgeted", "predicted", "floor", "interface")
+        for r, b, p, f, i in zip(self.rows, self.budgeted or self.predicted, self.predicted, self.floor,
+                                 self.interface):
+            if r.kind == "compare":
                 continue
             name = group(r)
-            g = out.setdefault(name, {"budget": 0.0, "predicted": 0.0, "floor": 0.0, "interface": 0.0, "met": True})
-            g["budget"] = max(g["budget"], self.budgets["xi"] if name == "xi" else r.budget)  # xi's row: its half
-            g["predicted"] = max(g["predicted"], p)
-            g["floor"] = max(g["floor"], f)
-            g["interface"] = max(g["interface"], i)
-            g["met"] = g["met"] and p <= r.budget  # xi: this step's half (the stored state has the other)
+            g = out.setdefault(name, dict.fromkeys(keys, 0.0) | {"met": True})
+            for key, v in zip(keys, (self.budgets["xi"] if name == "xi" else r.budget, b, p, f, i)):
+                g[key] = max(g[key], v)  # xi's budget: the whole of it (its row holds half, the state the other)
+            g["met"] = g["met"] and b <= r.budget
+        for g in out.values():
+            g["budget"] = g["budget"] if math.isfinite(g["budget"]) else None
         return out
 
     def field_bounds(self, interface=True):
@@ -161,8 +166,9 @@ def _partials(op, x, y=None):
     return tuple(np.zeros_like(x) for _ in ((x,) if y is None else (x, y)))  # ceil, comparisons, logic
 
 
-def _backprop(ns, val, seeds):
-    """adj[k]: (rows, samples) array of d row / d node k; seeds: row -> node where that row is read."""
+def _backprop(ns, val, seeds, cut=frozenset()):
+    """adj[k]: (rows, samples) array of d row / d node k; seeds: row -> node where that row is read; cut: edges
+    (node, operand) the derivative does not follow."""
     m = len(val[0])
     adj = [None] * len(ns)
     for r, k in enumerate(seeds):
@@ -176,6 +182,8 @@ def _backprop(ns, val, seeds):
                 continue
             parts = _partials(n.op, *(val[j] for j in n.args))
             for j, d in zip(n.args, parts):
+                if (k, j) in cut:
+                    continue
                 contrib = adj[k] * np.nan_to_num(d, nan=0.0, posinf=0.0, neginf=0.0)
                 adj[j] = contrib if adj[j] is None else adj[j] + contrib
     return adj
@@ -186,14 +194,14 @@ def task_values(ns, dom, n_samples=N_SAMPLES, seed=SEED):
     return ranges.task_samples(ns, dom, n_samples, seed, CHUNK)[1]
 
 
-def sensitivities(ns, values, seeds, signed=False):
+def sensitivities(ns, values, seeds, signed=False, cut=frozenset()):
     """A[row, node, sample] = |d row / d node| at each sample of values (float32; with its sign if signed),
-    backpropagated CHUNK samples at a time."""
+    backpropagated CHUNK samples at a time, not along the cut edges."""
     m = len(values[0])
     A = np.zeros((len(seeds), len(ns), m), dtype=np.float32)
     for start in range(0, m, CHUNK):
         part = [v[start:start + CHUNK] for v in values]
-        for k, a in enumerate(_backprop(ns, part, seeds)):
+        for k, a in enumerate(_backprop(ns, part, seeds, cut)):
             if a is not None:
                 A[:, k, start:start + CHUNK] = np.nan_to_num(a if signed else np.abs(a), nan=0.0, posinf=0.0,
                                                               neginf=0.0)
@@ -217,15 +225,44 @@ def _output_rows(law, f, ns, budgets):
     return rows, nexts
 
 
-def _next_budgets(ns, dom, values, rows, nexts, xi_budget):
-    """Each stored value's share of half of xi's budget, through the next step's sensitivity to it. Stored
-    elements written from the same node (the held heading and eta_d's heading) carry the same error: their
-    sensitivities add with their signs at each sample before the largest magnitude is taken."""
+def _history(ns, dom, nexts):
+    """{(field, element): the difference nodes} of the stored history: a next-state element that stores node j
+    and is read back by the next step only as the subtrahend of j - stored (a backward difference, resolved_fd's
+    eta_d_prev). An error of j's arithmetic enters one step's difference with + and the next one's with -, so
+    the feedforward built from the differences integrates it to at most a few times the error itself, which
+    j's own row (eta_d) budgets: the step's xi and the stored difference are not charged with it, only with the
+    difference's own rounding and the stored value's."""
+    inputs = {(dom.names[n.input[0]], n.input[1]): k for k, n in enumerate(ns) if n.op == "input"}
+    users = {}
+    for k, n in enumerate(ns):
+        for j in n.args:
+            users.setdefault(j, []).append(k)
+    out = {}
+    for r in nexts:
+        src, read = ns[r.node].args[0], inputs.get((r.field, r.element))
+        subs = users.get(read, [])
+        if subs and all(ns[k].op == "sub" and tuple(ns[k].args) == (src, read) for k in subs):
+            out[(r.field, r.element)] = tuple(subs)
+    return out
+
+
+def history_cut(ns, dom, nexts):
+    """(_history, the edges from each history difference to the node it differences)."""
+    history = _history(ns, dom, nexts)
+    src = {(r.field, r.element): ns[r.node].args[0] for r in nexts}
+    return history, frozenset((k, src[key]) for key, subs in history.items() for k in subs)
+
+
+def _next_budgets(ns, dom, values, rows, nexts, xi_budget, history=(), cut=frozenset()):
+    """Each stored value's share of half of xi's budget, through the next step's sensitivity to it (not along
+    the cut edges). Stored elements written from the same node (the held heading and eta_d's heading) carry the
+    same error: their sensitivities add with their signs at each sample before the largest magnitude is taken;
+    a history element carries only its storage rounding and is a group of its own."""
     xi = [r.node for r in rows if r.field == "xi"]
-    G = sensitivities(ns, values, xi, signed=True)
+    G = sensitivities(ns, values, xi, signed=True, cut=cut)
     groups = {}
     for r in nexts:
-        groups.setdefault(ns[r.node].args[0], []).append(r)
+        groups.setdefault((ns[r.node].args[0], (r.field, r.element) in history), []).append(r)
     inputs = {(dom.names[n.input[0]], n.input[1]): k for k, n in enumerate(ns) if n.op == "input"}
     Gg = np.array([np.abs(sum(G[:, inputs[(r.field, r.element)], :] for r in g)).max(axis=1)
                    for g in groups.values()]).T  # (xi element, group)
@@ -236,6 +273,24 @@ def _next_budgets(ns, dom, values, rows, nexts, xi_budget):
             share = np.where(Gg[:, c] > 0, xi_budget / 2 / (used * Gg[:, c]), np.inf)
         out += [Row(r.node, r.kind, r.field, r.element, float(share.min())) for r in g]
     return sorted(out, key=lambda r: nexts.index(next(x for x in nexts if x.node == r.node)))
+
+
+def budget_sensitivities(ns, dom, values, rows):
+    """(A, B): A[row, node, sample] the whole step's sensitivities (the predicted bounds); B the budgeted ones:
+    the outputs' and next state's not along history_cut's edges, a history element's none (its upstream errors
+    telescope, see _history), the comparison operands' as A."""
+    history, cut = history_cut(ns, dom, [r for r in rows if r.kind == "next"])
+    seeds = [r.node for r in rows]
+    A = sensitivities(ns, values, seeds)
+    if not cut:
+        return A, A
+    B = sensitivities(ns, values, seeds, cut=cut)
+    for i, r in enumerate(rows):
+        if r.kind == "compare":
+            B[i] = A[i]
+        elif r.kind == "next" and (r.field, r.element) in history:
+            B[i] = 0.0
+    return A, B
 
 
 def _compare_rows(g, values):
@@ -328,6 +383,15 @@ def allocate(g, rows, A, field_frac):
     return opts, pick, P, floor
 
 
+def predict(g, rows, A, chosen, field_frac):
+    """Per row: the largest per-sample bound of the chosen Options (errors of every sign aligned at each sample)."""
+    P = _own_rounding(g, rows, field_frac)[:, None] + np.zeros((len(rows), A.shape[2]))
+    for o in chosen:
+        if o is not None:
+            P = P + _effect(A, o.errors)
+    return P.max(axis=1)
+
+
 def interface_term(g, dom, law, A):
     """Per row: SENSITIVITY_MARGIN * the largest per-sample sum over real inputs of A * half an LSB of the input's
     format."""
@@ -344,15 +408,16 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, budgets=None, n_s
     f = law.function(robot)
     rows, nexts = _output_rows(law, f, nodes, budgets)
     values = task_values(nodes, dom, n_samples, seed)
-    nexts = _next_budgets(nodes, dom, values, rows, nexts, budgets["xi"])
+    nexts = _next_budgets(nodes, dom, values, rows, nexts, budgets["xi"], *history_cut(nodes, dom, nexts))
     rows = rows + nexts + _compare_rows(g, values)
-    A = sensitivities(nodes, values, [r.node for r in rows])
+    A, B = budget_sensitivities(nodes, dom, values, rows)
     field_frac = dict(out_frac, **{r.field: dom.frac(r.field) for r in nexts})  # the state as stored
-    opts, pick, P, F = allocate(g, rows, A, field_frac)
-    pred, floor = P.max(axis=1), F.max(axis=1)
+    opts, pick, P, F = allocate(g, rows, B, field_frac)
     chosen = tuple(os[p] if os else None for os, p in zip(opts, pick))
+    whole = predict(g, rows, A, chosen, field_frac)
     cost = sum(o.cost for o in chosen if o is not None)
-    budget = Budget(tuple(o.tier if o else None for o in chosen), tuple(rows), tuple(float(x) for x in pred),
-                    tuple(float(x) for x in interface_term(g, dom, law, A)), tuple(float(x) for x in floor),
-                    bool(np.all(pred <= np.array([r.budget for r in rows]))), float(cost), A.shape[2], budgets)
+    budget = Budget(tuple(o.tier if o else None for o in chosen), tuple(rows), tuple(float(x) for x in whole),
+                    tuple(float(x) for x in interface_term(g, dom, law, A)), tuple(float(x) for x in F.max(axis=1)),
+                    bool(np.all(P.max(axis=1) <= np.array([r.budget for r in rows]))), float(cost), A.shape[2],
+                    budgets, tuple(float(x) for x in P.max(axis=1)))
     return budget, chosen

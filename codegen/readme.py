@@ -85,13 +85,16 @@ def _accuracy(ctrl):
     b = fixed.plan(ctrl.law.name, ctrl.robot, ctrl.budgets).budget
     out = ["### Accuracy (error budget)", "",
            "How far each output may be from the exact law at the inputs the integers represent:", "",
-           "| output | budget | predicted bound | floor | + interface | met |", "|---|---:|---:|---:|---:|---|"]
+           "| output | budget | budgeted part | floor | met | predicted bound (whole step) | + interface |",
+           "|---|---:|---:|---:|---|---:|---:|"]
     for name, g in b.summary().items():
-        out.append(f"| `{name}` | {g['budget']:.2g} | {g['predicted']:.2g} | {g['floor']:.2g} | {g['interface']:.2g} | "
-                   f"{'yes' if g['met'] else 'no'} |")
+        out.append(f"| `{name}` | {budget_text(g['budget'])} | {g['budgeted']:.2g} | {g['floor']:.2g} | "
+                   f"{'yes' if g['met'] else 'no'} | {g['predicted']:.2g} | {g['interface']:.2g} |")
     return out + ["", f"SI units (m, rad, m/s, rad/s). Predicted bound: {budget.METHOD}; {b.samples} samples. "
-                  "Floor: the bound with every node at its most accurate arithmetic; at samples where it is over the "
-                  f"budget the generator aims at {budget.FLOOR_FACTOR:g} x that sample's floor."]
+                  "Budgeted part: the bound without the errors that telescope in a difference of the stored history "
+                  "(docs/fixed-point.md); floor: that part with every node at its most accurate arithmetic; at "
+                  f"samples where it is over the budget the generator aims at {budget.FLOOR_FACTOR:g} x that "
+                  "sample's floor. Budget none: the stored element has no sampled effect on the next step."]
 
 
 def _status(ctrl):
@@ -130,3 +133,8 @@ def text(ctrl):
         lines += fx + [""]
     lines += ["## Status word", ""] + _status(ctrl) + [""]
     return "\n".join(lines)
+
+
+def budget_text(value):
+    """A budget as the accuracy tables print it (none: not budgeted)."""
+    return "none" if value is None else f"{value:.2g}"

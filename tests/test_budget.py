@@ -97,14 +97,16 @@ def test_allocation_meets_every_target_it_can(law):
     p = fixed.plan(law, JR2)
     b = p.budget
     g = arith.Graph(p.nodes, p.ranges)
-    A = budget.sensitivities(p.nodes, budget.task_values(p.nodes, p.dom), [r.node for r in b.rows])
-    opts, pick, P, F = budget.allocate(g, list(b.rows), A, p.formats())
+    A, B = budget.budget_sensitivities(p.nodes, p.dom, budget.task_values(p.nodes, p.dom), list(b.rows))
+    opts, pick, P, F = budget.allocate(g, list(b.rows), B, p.formats())
     target = np.maximum(np.array([r.budget for r in b.rows])[:, None], budget.FLOOR_FACTOR * F)
     ok = (P <= target * (1 + 1e-9)) | (P <= F * (1 + 1e-6))
     assert ok.all(), [(b.rows[r].name, P[r, s], F[r, s]) for r, s in zip(*np.nonzero(~ok))][:5]
-    assert np.allclose(P.max(axis=1), b.predicted) and np.allclose(F.max(axis=1), b.floor)
+    assert np.allclose(P.max(axis=1), b.budgeted) and np.allclose(F.max(axis=1), b.floor)
+    chosen = [os[i] if os else None for os, i in zip(opts, pick)]
+    assert np.allclose(budget.predict(g, list(b.rows), A, chosen, p.formats()), b.predicted)
     rows = [dataclasses.replace(r, budget=r.budget * 10) for r in b.rows]
-    opts, pick, _, _ = budget.allocate(g, rows, A, p.formats())
+    opts, pick, _, _ = budget.allocate(g, rows, B, p.formats())
     assert sum(os[i].cost for os, i in zip(opts, pick) if os) <= b.cost
 
 
@@ -187,3 +189,27 @@ def test_cli_bad_budget_exits_2_naming_it(tmp_path, arg, word):
                         "--budget", arg], capture_output=True, text=True)
     assert r.returncode == 2 and "--budget" in r.stderr and word in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_only_the_history_differences_are_cut(law):
+    """resolved_fd's history (eta_d_prev) is found as the nine differences wrap(eta_d - eta_d_prev) and only their
+    edges into eta_d are cut; the budgeted part never exceeds the whole step's bound, and the rows that do not see
+    the differences (eta_d) are budgeted whole; a law without history is budgeted whole everywhere."""
+    p = fixed.plan(law, JR2)
+    b, ns = p.budget, p.nodes
+    nexts = [r for r in b.rows if r.kind == "next"]
+    history, cut = budget.history_cut(ns, p.dom, nexts)
+    if "eta_d_prev" not in p.dom.names:
+        assert not history and not cut and np.allclose(b.budgeted, b.predicted)
+        return
+    assert set(history) == {("eta_d_prev", i) for i in range(9)}
+    source = {r.element: ns[r.node].args[0] for r in nexts if r.field == "eta_d_prev"}
+    assert cut == {(k, source[i]) for (_, i), subs in history.items() for k in subs}
+    assert all(ns[k].op == "sub" and ns[k].args[0] == j for k, j in cut)
+    for r, part, whole in zip(b.rows, b.budgeted, b.predicted):
+        assert part <= whole * (1 + 1e-6)
+        if r.field == "eta_d":
+            assert part == pytest.approx(whole)
+    xi = [part / whole for r, part, whole in zip(b.rows, b.budgeted, b.predicted) if r.field == "xi"]
+    assert min(xi) < 0.5  # the feedforward's spikes are most of xi's whole-step bound
