@@ -55,6 +55,13 @@ def cvt_expr(expr, d):
     return expr if d == 0 else f"rmc_fx_cvt({expr}, {d}, &sat)"
 
 
+def wrap_turns(m):
+    """The most turns rmc_fx_wrap takes off or adds to an angle of magnitude at most m: a turn is taken off while
+    a > pi, added while a <= -pi, so floor((m - pi) / 2 pi) + 1 from pi on (with 1e-6 to spare for the rounded
+    pi and 2 pi), none below. Each turn is the rounded 2 pi, off by at most half an LSB."""
+    return 0 if m < math.pi - 1e-6 else math.floor((m - math.pi) / (2 * math.pi) + 1e-6) + 1
+
+
 def const_int(value, f):
     """round(value 2^f), clamped to +-INT32_MAX (a constant that does not fit is the nearest that does)."""
     return max(-INT32_MAX, min(INT32_MAX, int(round(value * 2.0 ** f))))
@@ -358,8 +365,7 @@ def options(g, k):
     if op == "wrap":
         fw = min(max(g.fr[a[0]], 24), 28)  # rmc_fx_wrap takes 24..28 fraction bits (2 pi fits, few turns)
         x_err = g.convert(a[0], fw, str)[1]
-        turns = math.ceil(g.magnitude(a[0]) / (2 * math.pi)) + 1
-        own = turns * lsb(fw) + (lsb(fo) / 2 if fo < fw else 0.0)
+        own = wrap_turns(g.magnitude(a[0])) * lsb(fw) / 2 + (lsb(fo) / 2 if fo < fw else 0.0)
         errors = {k: own}
         _charge(errors, a[0], x_err)
         return [Option("wrap", COST["wrap"], errors,

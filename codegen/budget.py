@@ -275,21 +275,23 @@ def _next_budgets(ns, dom, values, rows, nexts, xi_budget, history=(), cut=froze
     return sorted(out, key=lambda r: nexts.index(next(x for x in nexts if x.node == r.node)))
 
 
-def budget_sensitivities(ns, dom, values, rows):
+def budget_sensitivities(ns, dom, values, rows, scale, law):
     """(A, B): A[row, node, sample] the whole step's sensitivities (the predicted bounds); B the budgeted ones:
     the outputs' and next state's not along history_cut's edges, a history element's none (its upstream errors
-    telescope, see _history), the comparison operands' as A."""
+    telescope, see _history), the comparison operands' as A. The limited command's rows (law.limited) are
+    scaled by the limiter's factor at each sample (limiter_scale)."""
     history, cut = history_cut(ns, dom, [r for r in rows if r.kind == "next"])
     seeds = [r.node for r in rows]
     A = sensitivities(ns, values, seeds)
-    if not cut:
-        return A, A
-    B = sensitivities(ns, values, seeds, cut=cut)
+    B = sensitivities(ns, values, seeds, cut=cut) if cut else A.copy()
     for i, r in enumerate(rows):
         if r.kind == "compare":
             B[i] = A[i]
         elif r.kind == "next" and (r.field, r.element) in history:
             B[i] = 0.0
+        elif (r.kind, r.field) == ("out", law.limited[1]):
+            A[i] *= scale
+            B[i] *= scale
     return A, B
 
 
@@ -383,6 +385,18 @@ def allocate(g, rows, A, field_frac):
     return opts, pick, P, floor
 
 
+def limiter_scale(law, robot, f, ns, values):
+    """Per sample 1 / m, m = max(1, max_i |kappa_i| / limit_i): the step sends its command scaled by 1 / m (the
+    limiter, model/laws.py limit_command), so an error of the unlimited command reaches the output divided by m
+    (to first order; host/budgetcheck.py bounds the limiter's own share)."""
+    limits = np.asarray(robot.actuator_limits, dtype=float)
+    m = np.ones(len(values[0]))
+    for k, n in enumerate(ns):
+        if n.op == "output" and law.bind_out[f.name_out(n.output[0])] == ("out", law.limited[0]):
+            m = np.maximum(m, np.abs(values[k]) / limits[n.output[1]])
+    return (1.0 / m).astype(np.float32)
+
+
 def predict(g, rows, A, chosen, field_frac):
     """Per row: the largest per-sample bound of the chosen Options (errors of every sign aligned at each sample)."""
     P = _own_rounding(g, rows, field_frac)[:, None] + np.zeros((len(rows), A.shape[2]))
@@ -410,7 +424,7 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, budgets=None, n_s
     values = task_values(nodes, dom, n_samples, seed)
     nexts = _next_budgets(nodes, dom, values, rows, nexts, budgets["xi"], *history_cut(nodes, dom, nexts))
     rows = rows + nexts + _compare_rows(g, values)
-    A, B = budget_sensitivities(nodes, dom, values, rows)
+    A, B = budget_sensitivities(nodes, dom, values, rows, limiter_scale(law, robot, f, nodes, values), law)
     field_frac = dict(out_frac, **{r.field: dom.frac(r.field) for r in nexts})  # the state as stored
     opts, pick, P, F = allocate(g, rows, B, field_frac)
     chosen = tuple(os[p] if os else None for os, p in zip(opts, pick))

@@ -330,7 +330,7 @@ def task_samples(ns, dom, n, seed, chunk):
     inputs, values, count = [], [], 0
     while count < n:
         x = consistent_history(ns, sample_inputs(chunk, rng, dom), rng, dom)
-        val = evaluate_np(ns, x)
+        val = evaluate_np(ns, tracking(ns, x, evaluate_np(ns, x), rng, dom))
         mask = task_mask(ns, val, x, dom)
         mask &= np.cumsum(mask) <= n - count
         if mask.any():
@@ -339,6 +339,25 @@ def task_samples(ns, dom, n, seed, chunk):
             count += int(mask.sum())
     return ([np.concatenate([b[i] for b in inputs]) for i in range(len(dom.names))],
             [np.concatenate([b[k] for b in values]) for k in range(len(ns))])
+
+
+TRACK_POS, TRACK_ANGLE = 0.05, 0.05  # m, rad: the tracking error of a tracking sample's measured configuration
+
+
+def tracking(ns, inputs, val, rng, dom):
+    """In about half the samples the measured configuration eta is eta_d plus a tracking error uniform within
+    TRACK_POS (base) and TRACK_ANGLE (heading, joints), inside eta's box: a running task, where the command is
+    mostly below the actuator limits (with eta anywhere in its box it nearly always saturates them). eta_d does not
+    depend on eta, so val (the values at inputs) gives it. In place; returns inputs."""
+    eta_d = dom.output_index(("out", "eta_d"))
+    outs = {n.output: val[k] for k, n in enumerate(ns) if n.op == "output"}
+    i_eta = dom.names.index("eta")
+    eta, box = inputs[i_eta], dom.intervals[i_eta]
+    pick = rng.uniform(0, 1, len(eta)) < 0.5
+    for i, (lo, hi) in enumerate(box):
+        lim = TRACK_POS if i < 2 else TRACK_ANGLE
+        eta[pick, i] = np.clip(outs[(eta_d, i)][pick] + rng.uniform(-lim, lim, int(pick.sum())), lo, hi)
+    return inputs
 
 
 def task_mask(ns, val, inputs, dom):

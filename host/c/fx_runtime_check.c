@@ -187,22 +187,24 @@ int main(int argc, char **argv)
     }
     report("rmc_fx_sincos", e, "absolute", n + 64, 4e-9);
 
-    /* wrap: any int32 at fa = 24..28 bits to (-pi, pi] at fo = 24..29 bits; error in LSB of the coarser format:
-     * at most 21 turns of a 2 pi rounded to 0.5 LSB, and the output rounding */
+    /* wrap: any int32 at fa = 24..28 bits to (-pi, pi] at fo = 24..29 bits: at most half an LSB (fa) per turn
+     * taken (floor((|a| - pi) / 2 pi) + 1 from pi on, codegen/arith.py wrap_turns) and the output's rounding;
+     * error in LSB of the coarser format beyond that */
     e = 0;
     for (k = 0; k < n; ++k) {
         int32_t a = any_i32(k);
         int fa = 24 + (int)(k % 5), fo = 24 + (int)((k / 5) % 6), fc = fa < fo ? fa : fo;
         uint32_t sat = 0u;
-        double v = ldexp((double)a, -fa), turns = fabs(v) / (2 * M_PI);
+        double v = ldexp((double)a, -fa), m = fabs(v);
+        double turns = m < M_PI - 1e-6 ? 0 : floor((m - M_PI) / (2 * M_PI) + 1e-6) + 1;
+        double allowed = 0.5 * turns * ldexp(1, -fa) + (fo < fa ? 0.5 * ldexp(1, -fo) : 0);
         double got = ldexp((double)rmc_fx_wrap(a, fa, fo, &sat), -fo);
-        double d = fabs(wrapd(got - wrapd(v)));
-        d = ldexp(d, fc) - 0.5 * ceil(turns);  /* LSB beyond the turns' rounding */
+        double d = ldexp(fabs(wrapd(got - wrapd(v))) - allowed, fc);
         if (sat) d = 1e9;
         if (got <= -M_PI - ldexp(1, -fc) || got > M_PI + ldexp(1, -fc)) d = 1e9;
         if (d > e) e = d;
     }
-    report("rmc_fx_wrap", e, "LSB beyond 0.5 per turn", n, 1.0);
+    report("rmc_fx_wrap", e, "LSB beyond 0.5 LSB per turn taken and the output rounding", n, 1e-6);
 
     /* bam conversion: radians at f fraction bits, f = 0..31, any int32 */
     e = 0;
