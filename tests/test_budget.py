@@ -212,6 +212,6 @@ def test_only_the_history_differences_are_cut(law):
     for r, part, whole in zip(b.rows, b.budgeted, b.predicted):
         assert part <= whole * (1 + 1e-6)
         if r.field == "eta_d":
-            assert part == pytest.approx(whole)
+            assert part == pytest.approx(whole, rel=1e-5)  # float32 sums in another order
     xi = [part / whole for r, part, whole in zip(b.rows, b.budgeted, b.predicted) if r.field == "xi"]
     assert min(xi) < 1 - 1e-3  # the cut takes the feedforward's spikes out of xi's budgeted part
