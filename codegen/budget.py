@@ -70,14 +70,14 @@ class Budget:
     tiers: tuple        # chosen Option tier per node (None where the node has no choice)
     rows: tuple         # Row
     predicted: tuple    # per row: the predicted bound of the step's own arithmetic (of the whole step)
+    budgeted: tuple     # per row: the part of predicted its budget holds (without the errors that telescope in a
+                        # history difference, _history)
     interface: tuple    # per row: what the inputs' quantization adds against a real-valued reference
     floor: tuple        # per row: the budgeted part with every node at its most accurate Option
     met: bool           # every row's budgeted part within its budget
     cost: float         # ARMv6-M cycles of the chosen Options (the model of codegen/arith.py)
     samples: int        # task samples the sensitivities come from
     budgets: dict = None  # the kinds' budgets it was made for (BUDGETS with the caller's values)
-    budgeted: tuple = None  # per row: the part of predicted its budget holds (without the errors that telescope
-                            # in a history difference, codegen/budget.py _history)
 
     def summary(self):
         """Per output group (eta_d base, heading and joints; xi; each next-state field): the largest budget (None
@@ -86,8 +86,7 @@ class Budget:
         budget. What is proven and what sampled: see METHOD."""
         out = {}
         keys = ("budget", "budgeted", "predicted", "floor", "interface")
-        for r, b, p, f, i in zip(self.rows, self.budgeted or self.predicted, self.predicted, self.floor,
-                                 self.interface):
+        for r, b, p, f, i in zip(self.rows, self.budgeted, self.predicted, self.floor, self.interface):
             if r.kind == "compare":
                 continue
             name = group(r)
@@ -225,6 +224,11 @@ def _output_rows(law, f, ns, budgets):
     return rows, nexts
 
 
+def _input_nodes(ns, dom):
+    """(field, element) -> the input node that reads it."""
+    return {(dom.names[n.input[0]], n.input[1]): k for k, n in enumerate(ns) if n.op == "input"}
+
+
 def _history(ns, dom, nexts):
     """{(field, element): the difference nodes} of the stored history: a next-state element that stores node j
     and is read back by the next step only as the subtrahend of j - stored (a backward difference, resolved_fd's
@@ -232,7 +236,7 @@ def _history(ns, dom, nexts):
     the feedforward built from the differences integrates it to at most a few times the error itself, which
     j's own row (eta_d) budgets: the step's xi and the stored difference are not charged with it, only with the
     difference's own rounding and the stored value's."""
-    inputs = {(dom.names[n.input[0]], n.input[1]): k for k, n in enumerate(ns) if n.op == "input"}
+    inputs = _input_nodes(ns, dom)
     users = {}
     for k, n in enumerate(ns):
         for j in n.args:
@@ -263,7 +267,7 @@ def _next_budgets(ns, dom, values, rows, nexts, xi_budget, history=(), cut=froze
     groups = {}
     for r in nexts:
         groups.setdefault((ns[r.node].args[0], (r.field, r.element) in history), []).append(r)
-    inputs = {(dom.names[n.input[0]], n.input[1]): k for k, n in enumerate(ns) if n.op == "input"}
+    inputs = _input_nodes(ns, dom)
     Gg = np.array([np.abs(sum(G[:, inputs[(r.field, r.element)], :] for r in g)).max(axis=1)
                    for g in groups.values()]).T  # (xi element, group)
     used = np.maximum((Gg > 0).sum(axis=1), 1)
@@ -275,12 +279,11 @@ def _next_budgets(ns, dom, values, rows, nexts, xi_budget, history=(), cut=froze
     return sorted(out, key=lambda r: nexts.index(next(x for x in nexts if x.node == r.node)))
 
 
-def budget_sensitivities(ns, dom, values, rows, scale, law):
+def budget_sensitivities(ns, values, rows, history, cut, scale, law):
     """(A, B): A[row, node, sample] the whole step's sensitivities (the predicted bounds); B the budgeted ones:
-    the outputs' and next state's not along history_cut's edges, a history element's none (its upstream errors
-    telescope, see _history), the comparison operands' as A. The limited command's rows (law.limited) are
-    scaled by the limiter's factor at each sample (limiter_scale)."""
-    history, cut = history_cut(ns, dom, [r for r in rows if r.kind == "next"])
+    the outputs' and next state's not along the cut edges, a history element's none (its upstream errors
+    telescope; history and cut: history_cut), the comparison operands' as A. The limited command's rows
+    (law.limited) are scaled by the limiter's factor at each sample (limiter_scale)."""
     seeds = [r.node for r in rows]
     A = sensitivities(ns, values, seeds)
     B = sensitivities(ns, values, seeds, cut=cut) if cut else A.copy()
@@ -344,6 +347,15 @@ def _effect(A, errors):
     return SENSITIVITY_MARGIN * out
 
 
+def _per_sample(A, base, options):
+    """Per row and sample: base + the effect of every Option's errors (None: a node without a choice)."""
+    out = base + np.zeros((A.shape[0], A.shape[2]))
+    for o in options:
+        if o is not None:
+            out += _effect(A, o.errors)
+    return out
+
+
 def _delta(a, b):
     return {j: b.errors.get(j, 0.0) - a.errors.get(j, 0.0) for j in set(a.errors) | set(b.errors)}
 
@@ -359,10 +371,9 @@ def allocate(g, rows, A, field_frac):
     opts = _choices(g)
     pick = [0] * len(opts)
     base = _own_rounding(g, rows, field_frac)[:, None]
-    zeros = np.zeros((len(rows), A.shape[2]))
-    floor = base + sum((_effect(A, os[-1].errors) for os in opts if os), zeros)
+    floor = _per_sample(A, base, (os[-1] for os in opts if os))
     target = np.maximum(np.array([r.budget for r in rows])[:, None], FLOOR_FACTOR * floor)
-    P = base + sum((_effect(A, os[0].errors) for os in opts if os), zeros)
+    P = _per_sample(A, base, (os[0] for os in opts if os))
     stuck = np.zeros(P.shape, dtype=bool)
     while True:
         ratio = np.where(stuck, 0.0, P / target)
@@ -399,11 +410,7 @@ def limiter_scale(law, robot, f, ns, values):
 
 def predict(g, rows, A, chosen, field_frac):
     """Per row: the largest per-sample bound of the chosen Options (errors of every sign aligned at each sample)."""
-    P = _own_rounding(g, rows, field_frac)[:, None] + np.zeros((len(rows), A.shape[2]))
-    for o in chosen:
-        if o is not None:
-            P = P + _effect(A, o.errors)
-    return P.max(axis=1)
+    return _per_sample(A, _own_rounding(g, rows, field_frac)[:, None], chosen).max(axis=1)
 
 
 def interface_term(g, dom, law, A):
@@ -422,16 +429,18 @@ def plan_budget(law, robot, dom, nodes, node_ranges, out_frac, budgets=None, n_s
     f = law.function(robot)
     rows, nexts = _output_rows(law, f, nodes, budgets)
     values = task_values(nodes, dom, n_samples, seed)
-    nexts = _next_budgets(nodes, dom, values, rows, nexts, budgets["xi"], *history_cut(nodes, dom, nexts))
+    history, cut = history_cut(nodes, dom, nexts)
+    nexts = _next_budgets(nodes, dom, values, rows, nexts, budgets["xi"], history, cut)
     rows = rows + nexts + _compare_rows(g, values)
-    A, B = budget_sensitivities(nodes, dom, values, rows, limiter_scale(law, robot, f, nodes, values), law)
+    A, B = budget_sensitivities(nodes, values, rows, history, cut, limiter_scale(law, robot, f, nodes, values), law)
     field_frac = dict(out_frac, **{r.field: dom.frac(r.field) for r in nexts})  # the state as stored
     opts, pick, P, F = allocate(g, rows, B, field_frac)
     chosen = tuple(os[p] if os else None for os, p in zip(opts, pick))
     whole = predict(g, rows, A, chosen, field_frac)
     cost = sum(o.cost for o in chosen if o is not None)
+    budgeted = P.max(axis=1)
     budget = Budget(tuple(o.tier if o else None for o in chosen), tuple(rows), tuple(float(x) for x in whole),
-                    tuple(float(x) for x in interface_term(g, dom, law, A)), tuple(float(x) for x in F.max(axis=1)),
-                    bool(np.all(P.max(axis=1) <= np.array([r.budget for r in rows]))), float(cost), A.shape[2],
-                    budgets, tuple(float(x) for x in P.max(axis=1)))
+                    tuple(float(x) for x in budgeted), tuple(float(x) for x in interface_term(g, dom, law, A)),
+                    tuple(float(x) for x in F.max(axis=1)), bool(np.all(budgeted <= np.array([r.budget for r in rows]))),
+                    float(cost), A.shape[2], budgets)
     return budget, chosen
