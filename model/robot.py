@@ -245,15 +245,12 @@ def parse(text, where="robot file", origin=""):
 
 
 def preset_names():
-    return tuple(sorted(p.stem for p in PRESET_DIR.glob("*.toml")))
+    return files.bundled_names(PRESET_DIR)
 
 
 @lru_cache(maxsize=None)
 def preset(name):
-    path = PRESET_DIR / f"{name}.toml"
-    if not path.is_file():
-        raise RobotError(f"no robot preset {name!r} (presets: {', '.join(preset_names())})")
-    return parse(path.read_text(), where=f"preset {name}", origin=name)
+    return parse(files.bundled_text(PRESET_DIR, name, "robot preset", RobotError), where=f"preset {name}", origin=name)
 
 
 def load(spec):

@@ -70,6 +70,20 @@ def check_writable_dir(path, what):
     os.unlink(probe)
 
 
+def bundled_names(directory):
+    """The names of the TOML descriptions shipped in directory (robot presets, plant profiles), sorted."""
+    return tuple(sorted(p.stem for p in pathlib.Path(directory).glob("*.toml")))
+
+
+def bundled_text(directory, name, what, error):
+    """The text of the shipped description `name` in directory, or error(message) naming the ones there are;
+    what words it ("robot preset": "no robot preset 'x' (presets: ...)")."""
+    path = pathlib.Path(directory) / f"{name}.toml"
+    if not path.is_file():
+        raise error(f"no {what} {name!r} ({what.split()[-1]}s: {', '.join(bundled_names(directory))})")
+    return path.read_text()
+
+
 def text_unless_named(spec, names, what, named, error):
     """A command line's NAME|FILE (--robot, --plant): None where spec is one of names, else the text of the file
     it names. error(message) where it is neither, or where the file cannot be read; what and named word the

@@ -247,14 +247,12 @@ def parse(text, where="plant file", default_name="custom"):
 
 
 def profile_names():
-    return tuple(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
+    return files.bundled_names(PROFILE_DIR)
 
 
 def profile(name):
-    path = PROFILE_DIR / f"{name}.toml"
-    if not path.is_file():
-        raise PlantError(f"no plant profile {name!r} (profiles: {', '.join(profile_names())})")
-    return parse(path.read_text(), where=f"plant profile {name}", default_name=name)
+    return parse(files.bundled_text(PROFILE_DIR, name, "plant profile", PlantError), where=f"plant profile {name}",
+                 default_name=name)
 
 
 def load(spec):
