@@ -23,9 +23,11 @@ from .ranges import BOOL_OPS
 INT32_MAX = 2 ** 31 - 1
 FIT_HEADROOM = 1 + 2 ** -6   # a proven magnitude must fit with 1/64 to spare for upstream rounding error
 MUL3_MAX_SHIFT = 4           # the 3-MULS top word shifted left by at most 4 (its error at most 32 LSB)
+MUL3S_TARGET = 36            # operands shifted up toward this product shift (the top word's error 0.625 LSB there)
 
-# ARMv6-M cycles inside a step at -O2 (measured on the emulator's timing model, see docs/fixed-point.md)
-COST = {"add32": 5, "add32s": 9, "add64": 39, "mul3": 18, "mul64": 50, "cvt": 3, "cmp32": 3, "cmp64": 20,
+# ARMv6-M cycles inside a step at -O2 (measured on the emulator's timing model, see docs/fixed-point.md; mul64_fit
+# estimated from the step: 26 products moved from rmc_fx_mul to rmc_fx_mul_fit took about 400 cycles fewer)
+COST = {"add32": 5, "add32s": 9, "add64": 39, "mul3": 18, "mul64": 50, "mul64_fit": 34, "cvt": 3, "cmp32": 3, "cmp64": 20,
         "select": 4, "wrap": 30, "ceil": 10, "not": 2, "and": 4, "or": 4, "if_else_zero": 4}
 
 ANGLE_FRAC, UNIT_FRAC = 29, 30  # the kernels' angle results are Q29, their unit arguments and sin/cos Q30
@@ -163,6 +165,44 @@ def mul3_error(s):
     return 2.0 if s == 32 else 2.0 ** (33 - s) + 0.5
 
 
+def _widest(g, j, s):
+    """The most fraction bits node j's value is proven to fit at, while the product's shift s stays below
+    MUL3S_TARGET (a constant stays at its own format, already the widest)."""
+    f = g.fr[j]
+    while g.ns[j].op != "const" and s < MUL3S_TARGET and g.fits(j, f + 1):
+        f, s = f + 1, s + 1
+    return f
+
+
+def widened(g, k):
+    """The operand formats of product k's mul3s tier: the first operand shifted up, then the second (a square's
+    operand once)."""
+    n = g.ns[k]
+    a = (n.args[0], n.args[0]) if n.op == "sq" else n.args
+    s = g.fr[a[0]] + g.fr[a[1]] - g.fr[k]
+    f0 = _widest(g, a[0], s)
+    return (f0, f0) if a[1] == a[0] else (f0, _widest(g, a[1], s + f0 - g.fr[a[0]]))
+
+
+def _mul3_option(g, k, tier, a, f_in):
+    """The 3-MULS product of a's nodes converted to f_in (left shifts proven to fit): at its shift s, or at 32 and
+    shifted left where s falls short by at most MUL3_MAX_SHIFT and the result is proven to fit; None where neither
+    holds. Each operand shifted costs a cycle."""
+    fo = g.fr[k]
+    s = f_in[0] + f_in[1] - fo
+    cost = COST["mul3"] + len({j for j, f in zip(a, f_in) if f != g.fr[j]})
+
+    def operands(v):
+        return ", ".join(g.convert(j, f, v)[0] for j, f in zip(a, f_in))
+    if s >= 32:
+        return Option(tier, cost, {k: mul3_error(s) * lsb(fo)}, lambda v: f"rmc_fx_mul3({operands(v)}, {s}u)")
+    d = 32 - s
+    if d > MUL3_MAX_SHIFT or not g.fits(k, fo):
+        return None
+    return Option(tier, cost + 1, {k: mul3_error(32) * lsb(fo - d)},
+                  lambda v: f"rmc_fx_shl(rmc_fx_mul3({operands(v)}, 32u), {d}u)")
+
+
 def _product_options(g, k):
     n, fo = g.ns[k], g.fr[k]
     a = (n.args[0], n.args[0]) if n.op == "sq" else n.args
@@ -175,17 +215,20 @@ def _product_options(g, k):
         return [Option("select", COST["select"], errors, lambda v: f"{v(b)} != 0 ? {g.convert(x, fo, v)[0]} : 0")]
     s = g.fr[a[0]] + g.fr[a[1]] - fo
     opts = []
-    if s >= 32:
-        own = mul3_error(s) * lsb(fo)
-        opts.append(Option("mul3", COST["mul3"], {k: own}, lambda v: f"rmc_fx_mul3({v(a[0])}, {v(a[1])}, {s}u)"))
-    elif s >= 32 - MUL3_MAX_SHIFT:
-        d = 32 - s
-        if g.fits(k, fo):
-            def emit(v):
-                return f"rmc_fx_shl(rmc_fx_mul3({v(a[0])}, {v(a[1])}, 32u), {d}u)"
-            opts.append(Option("mul3", COST["mul3"] + 1, {k: mul3_error(32) * lsb(fo - d)}, emit))
-    opts.append(Option("mul64", COST["mul64"], {k: lsb(fo) / 2} if s > 0 else {},
-                       lambda v: f"rmc_fx_mul({v(a[0])}, {v(a[1])}, {s}u, &sat)"))
+    plain = _mul3_option(g, k, "mul3", a, (g.fr[a[0]], g.fr[a[1]]))
+    if plain is not None:
+        opts.append(plain)
+    f_up = widened(g, k)
+    if f_up != (g.fr[a[0]], g.fr[a[1]]):
+        shifted = _mul3_option(g, k, "mul3s", a, f_up)
+        if shifted is not None and (plain is None or shifted.errors[k] < plain.errors[k]):
+            opts.append(shifted)
+    if 1 <= s <= 32 and g.fits(k, fo):
+        opts.append(Option("mul64", COST["mul64_fit"], {k: lsb(fo) / 2},
+                           lambda v: f"rmc_fx_mul_fit({v(a[0])}, {v(a[1])}, {s}u)"))
+    else:
+        opts.append(Option("mul64", COST["mul64"], {k: lsb(fo) / 2} if s > 0 else {},
+                           lambda v: f"rmc_fx_mul({v(a[0])}, {v(a[1])}, {s}u, &sat)"))
     return opts
 
 

@@ -125,11 +125,18 @@ def test_unchecked_forms_only_where_proven():
             expr = o.emit(fixed._namer(p.nodes, g.fr))
             if o.tier == "add32":
                 assert g.fits(k, g.fr[k]) and "32s" not in expr, (k, expr)
-            if o.tier == "mul3":
+            if o.tier in ("mul3", "mul3s"):
                 n = p.nodes[k]
                 a = (n.args[0], n.args[0]) if n.op == "sq" else n.args
-                s = g.fr[a[0]] + g.fr[a[1]] - g.fr[k]
+                f_in = [g.fr[j] for j in a]
+                if o.tier == "mul3s":  # operands shifted up, each proven to fit where it lands
+                    f_in = list(arith.widened(g, k))
+                    assert f_in != [g.fr[j] for j in a] and all(g.shift_proven(j, f) for j, f in zip(a, f_in)), k
+                    assert all(f"rmc_fx_shl(v{j}, {f - g.fr[j]}u)" in expr for j, f in zip(a, f_in) if f > g.fr[j])
+                s = sum(f_in) - g.fr[k]
                 assert s >= 32 or (s >= 32 - arith.MUL3_MAX_SHIFT and g.fits(k, g.fr[k])), (k, s)
+            if o.tier == "mul64" and "rmc_fx_mul_fit(" in expr:  # no saturation check: the result proven to fit
+                assert g.fits(k, g.fr[k]), k
 
 
 def _with_clamps_at_q31(p):
@@ -162,9 +169,10 @@ def test_generated_step_does_what_the_plan_says():
     """The tiers the budget chose are the ones the C calls."""
     p = fixed.plan("resolved_fd", JR2)
     src = controller.generate("resolved_fd", "fx", JR2).files["rmc_resolved_fd_fx.c"]
-    counts = {t: sum(1 for o in p.chosen if o is not None and o.tier == t) for t in ("mul3", "mul64")}
-    assert src.count("rmc_fx_mul3(") == counts["mul3"]
-    assert src.count("rmc_fx_mul(") == counts["mul64"]
+    counts = {t: sum(1 for o in p.chosen if o is not None and o.tier == t) for t in ("mul3", "mul3s", "mul64")}
+    assert counts["mul3s"] > 0
+    assert src.count("rmc_fx_mul3(") == counts["mul3"] + counts["mul3s"]
+    assert src.count("rmc_fx_mul(") + src.count("rmc_fx_mul_fit(") == counts["mul64"]
 
 
 def test_cli_budget_reaches_the_generator(tmp_path):

@@ -58,7 +58,8 @@ def test_runtime_functions_meet_their_stated_accuracy_under_sanitizers():
     records, rc, err = ctools.runtime_check(200000)
     names = {r["name"] for r in records}
     assert {"rmc_fx_mul", "rmc_fx_div", "rmc_fx_sqrt", "rmc_fx_sincos", "rmc_fx_atan2", "rmc_fx_acos/asin",
-            "rmc_fx_bam", "rmc_fx_add/sub", "rmc_fx_cvt", "rmc_fx_add32/sub32", "rmc_fx_shl", "rmc_fx_mul3"} <= names
+            "rmc_fx_bam", "rmc_fx_add/sub", "rmc_fx_cvt", "rmc_fx_add32/sub32", "rmc_fx_shl", "rmc_fx_mul3", "rmc_fx_mul_fit"} <= names
+    assert next(r for r in records if r["name"] == "rmc_fx_mul_fit")["n"] >= 50000  # most of the products fit
     for r in records:
         assert r["max_err"] <= r["bound"], r
     assert rc == 0 and "runtime error" not in err, err

@@ -300,6 +300,15 @@ RMC_FX_INLINE int32_t rmc_fx_mul(int32_t a, int32_t b, unsigned s, uint32_t *sat
 #endif
 }
 
+/* round(a b / 2^s) for 1 <= s <= 32 where the generator proved the result fits int32: no saturation check. v holds
+ * the bits of a b + 2^(s-1) (|a b| <= 2^62: no overflow); for a negative value they read as it plus 2^64, which the
+ * shift makes 2^(64-s), a multiple of 2^32 for s <= 32: the low word of v >> s is the rounded result's */
+RMC_FX_INLINE int32_t rmc_fx_mul_fit(int32_t a, int32_t b, unsigned s)
+{
+    const uint64_t v = rmc_fx_mul_bits(a, b) + ((uint64_t)1 << (s - 1u));
+    return rmc_fx_i32((uint32_t)(v >> s));
+}
+
 /* a 2^d for 0 <= d <= 30 where the generator has proven |a 2^d| <= INT32_MAX (no check) */
 RMC_FX_LEAF int32_t rmc_fx_shl(int32_t a, unsigned d)
 {

@@ -74,6 +74,21 @@ int main(int argc, char **argv)
     }
     report("rmc_fx_mul", e, "LSB vs correctly rounded", n, 0);
 
+    /* mul_fit: shifts 1..32 where the rounded product fits (b scaled down so that most do), exact reference */
+    {
+        long fitting = 0;
+        e = 0;
+        for (k = 0; k < n; ++k) {
+            unsigned s = 1u + (unsigned)(k % 32);
+            int32_t a = any_i32(k), b = rmc_fx_asr32(second_i32(k), (unsigned)(k / 32 % 33));
+            i128 ref = round_shift((i128)a * b, (int)s);
+            if (ref < -INT32_MAX || ref > INT32_MAX) continue;
+            ++fitting;
+            if (rmc_fx_mul_fit(a, b, s) != ref) e = 1;
+        }
+        report("rmc_fx_mul_fit", e, "LSB vs correctly rounded", fitting, 0);
+    }
+
     /* add / sub with alignment: exact reference */
     e = 0;
     for (k = 0; k < n; ++k) {
