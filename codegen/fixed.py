@@ -199,6 +199,8 @@ def _clamps(p):
             continue
         src = f"{where}->{fl.name}[i]" if fl.size else f"{where}->{fl.name}"
         dst = f"x_{fl.name}[i] =" if fl.name in used else "(void)"
+        if fl.length > 1:
+            lines.append("RMC_FX_UNROLLED")  # the bounds become constants; no loop overhead
         lines.append(f"for (i = 0; i < {fl.length}; ++i) {dst} rmc_fx_clamp({src}, "
                      f"{fl.name.upper()}_MIN[i], {fl.name.upper()}_MAX[i], &ood);")
     return lines

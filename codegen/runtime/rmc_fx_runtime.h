@@ -450,6 +450,13 @@ RMC_FX_INLINE int32_t rmc_fx_clamp(int32_t a, int32_t lo, int32_t hi, uint32_t *
     return a;
 }
 
+/* before a loop over a field's elements: unrolled in speed builds (the bounds become constants), kept at -Os */
+#if defined(__GNUC__) && !defined(__clang__) && !defined(__OPTIMIZE_SIZE__)
+#define RMC_FX_UNROLLED _Pragma("GCC unroll 16")
+#else
+#define RMC_FX_UNROLLED
+#endif
+
 /* radians at f fraction bits (f <= 31) -> binary angle, 2^32 per turn (wraps, defined: unsigned) */
 RMC_FX_INLINE uint32_t rmc_fx_bam(int32_t a, int f)
 {
