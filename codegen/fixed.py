@@ -58,6 +58,7 @@ def plan(law_name, robot, budgets=(), n_samples=SAMPLES):
     dom = domain.of(law_name, robot)
     ns = ranges.fixed_nodes(f, dom)
     rs, kept = ranges.analyse(ns, dom, n_samples)
+    rs = ranges.at_consumers(ns, rs)
     out_frac = {}
     for k, n in enumerate(ns):
         if n.op == "output":

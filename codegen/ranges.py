@@ -19,6 +19,7 @@
    bound * 2^guard < 2^31, capped where more bits cannot carry information (a sum has no more fraction bits than
    its finest operand, a product no more than its operands together).
 """
+import dataclasses
 from dataclasses import dataclass
 import math
 
@@ -522,6 +523,27 @@ def analyse(ns, dom, n_samples=40000, seed=5):
     res = [NodeRange(r.lo, r.hi, r.sampled, r.bound, r.proven, r.frac, float(np.max(e, initial=0.0)))
            for r, e in zip(res, eps)]
     return res, kept
+
+
+ROUNDED_OPS = ("mul", "sq", "sin", "cos", "atan2", "acos", "asin", "sqrt", "div")  # results rounded to their format
+
+
+def at_consumers(ns, res):
+    """The ranges with every proven rounded result read only by sums and differences at coarser formats put at the
+    finest of those formats: one rounding where there were two (the result's and its conversion in the sum), and no
+    conversion to write. Its interval fits the coarser format all the more; its consumers' formats are unchanged
+    (a sum's is at most its operands' finest). A sampled node keeps its format: the intervals after it start from
+    its saturation range there (analyse)."""
+    readers = [[] for _ in ns]
+    for k, n in enumerate(ns):
+        for j in n.args:
+            readers[j].append(k)
+    out = list(res)
+    for k, n in enumerate(ns):
+        if n.op in ROUNDED_OPS and res[k].proven and readers[k] and all(
+                ns[c].op in ("add", "sub") and res[c].frac < res[k].frac for c in readers[k]):
+            out[k] = dataclasses.replace(res[k], frac=max(res[c].frac for c in readers[k]))
+    return out
 
 
 def _noise(n, res, eps, mags, own=True, exact=False):

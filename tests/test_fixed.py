@@ -248,6 +248,38 @@ def test_proven_bounds_hold_where_the_feedforward_saturates():
             assert c.node_peak(k) / 2.0 ** r.frac <= r.bound * 1.01 + 2.0 ** -r.frac * 64, (k, p.nodes[k].op)
 
 
+@pytest.mark.parametrize("law", FX_LAWS)
+def test_results_read_only_by_coarser_sums_are_rounded_once(law):
+    """A proven product or kernel result that only sums at coarser formats read is rounded straight to the finest of
+    them (no second rounding, no conversion in the C); a sampled one keeps its format (the intervals after it start
+    from its saturation range there)."""
+    p = plan(law)
+    src = controller.generate(law, "fx", JR2).files[f"rmc_{law}_fx.c"]
+    readers = {k: [c for c, n in enumerate(p.nodes) if k in n.args] for k in range(len(p.nodes))}
+    moved = 0
+    for k, n in enumerate(p.nodes):
+        rs = readers[k]
+        if n.op not in ranges.ROUNDED_OPS or not rs or not all(p.nodes[c].op in ("add", "sub") for c in rs):
+            continue
+        finest = max(p.ranges[c].frac for c in rs)
+        if p.ranges[k].proven:
+            assert p.ranges[k].frac <= finest, k
+            if p.ranges[k].frac == finest:
+                moved += 1
+                assert len(rs) > 1 or f"rmc_fx_cvt(v{k}," not in src, k  # read at its own format
+    assert moved >= 50  # about 10 of resolved_fd's are there without the move
+
+
+def test_a_sampled_result_keeps_its_format():
+    ns = [graph.Node("input", input=(0, 0)), graph.Node("input", input=(0, 1)), graph.Node("mul", args=(0, 1)),
+          graph.Node("add", args=(2, 0))]
+    rs = [ranges.NodeRange(-1, 1, 1, 1, True, 30), ranges.NodeRange(-1, 1, 1, 1, True, 30),
+          ranges.NodeRange(-1, 1, 1, 1, False, 29), ranges.NodeRange(-2, 2, 2, 2, True, 28)]
+    assert [r.frac for r in ranges.at_consumers(ns, rs)] == [30, 30, 29, 28]
+    rs[2] = ranges.NodeRange(-1, 1, 1, 1, True, 29)
+    assert [r.frac for r in ranges.at_consumers(ns, rs)] == [30, 30, 28, 28]
+
+
 def test_saturation_is_reported_and_counted_per_node():
     """In the domain but outside the task margins: heading rate 1e4 rad/s just above the hold speed."""
     c = fx(instrument=True)
