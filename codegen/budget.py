@@ -12,7 +12,8 @@ every output stays within its budget, and the bound each output is then predicte
 3. Allocation: every node starts at its cheapest Option; while a row is over its target at some sample, the node
    whose next Option removes the most of that row's error there per cycle is upgraded. The target is the row's
    budget, or FLOOR_FACTOR times that sample's floor (every node at its most accurate Option) where the floor
-   alone is over the budget (near a singularity, where no arithmetic meets the budget).
+   alone is over the budget (near a singularity, where no arithmetic meets the budget). Then every upgrade that
+   the later ones made unneeded is taken back, the dearest first, where every row stays within its target.
 4. Prediction per row: SENSITIVITY_MARGIN * sum_k S[row, k] d[k] + the output's own rounding, where d[k] are
    the Options' error bounds (proven for every input: formats and the runtime's stated accuracies) and S is
    sampled (hence the margin). The interface term is reported beside it: what the inputs' own quantization
@@ -393,7 +394,22 @@ def allocate(g, rows, A, field_frac):
             continue
         P += _effect(A, _delta(opts[best][pick[best]], opts[best][pick[best] + 1]))
         pick[best] += 1
+    P = _undo_spare(opts, pick, A, P, np.where(stuck, np.maximum(P, target), target))  # stuck: no worse
     return opts, pick, P, floor
+
+
+def _undo_spare(opts, pick, A, P, target):
+    """Step back every node whose last step up the others have made unneeded (a greedy step early on can be): the
+    dearest first, each only where every row stays within its target at every sample. Returns the new P."""
+    order = sorted((k for k in range(len(opts)) if pick[k] > 0),
+                   key=lambda k: opts[k][pick[k] - 1].cost - opts[k][pick[k]].cost)
+    for k in order:
+        while pick[k] > 0:
+            trial = P + _effect(A, _delta(opts[k][pick[k]], opts[k][pick[k] - 1]))
+            if not np.all(trial <= target * (1 + 1e-9)):
+                break
+            P, pick[k] = trial, pick[k] - 1
+    return P
 
 
 def limiter_scale(law, robot, f, ns, values):

@@ -113,6 +113,24 @@ def test_allocation_meets_every_target_it_can(law):
     assert sum(os[i].cost for os, i in zip(opts, pick) if os) <= b.cost
 
 
+def test_allocation_keeps_no_spare_upgrade():
+    """No node can step back one Option with every row still within its target (or no worse where it was stuck)."""
+    p = fixed.plan("resolved_fd", JR2)
+    b = p.budget
+    g = arith.Graph(p.nodes, p.ranges)
+    values = budget.task_values(p.nodes, p.dom)
+    scale = budget.limiter_scale(p.law, p.robot, p.law.function(p.robot), p.nodes, values)
+    history, cut = budget.history_cut(p.nodes, p.dom, [r for r in b.rows if r.kind == "next"])
+    _, B = budget.budget_sensitivities(p.nodes, values, list(b.rows), history, cut, scale, p.law)
+    opts, pick, P, F = budget.allocate(g, list(b.rows), B, p.formats())
+    target = np.maximum(np.maximum(np.array([r.budget for r in b.rows])[:, None], budget.FLOOR_FACTOR * F), P)
+    stepped = [k for k in range(len(opts)) if pick[k] > 0]
+    assert len(stepped) > 50
+    for k in stepped:
+        trial = P + budget._effect(B, budget._delta(opts[k][pick[k]], opts[k][pick[k] - 1]))
+        assert not np.all(trial <= target * (1 + 1e-9)), (k, opts[k][pick[k]].tier)
+
+
 def test_unchecked_forms_only_where_proven():
     """An unchecked sum where the node's proven interval fits its format; an unchecked shift where the operand's
     does; the 3-MULS product only at shifts where its result cannot leave int32."""
