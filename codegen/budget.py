@@ -344,7 +344,7 @@ def _effect(A, errors):
     """Per row and sample: SENSITIVITY_MARGIN * sum over charged nodes of A[row, node, sample] * error."""
     out = np.zeros((A.shape[0], A.shape[2]))
     for j, e in errors.items():
-        out += A[:, j, :] * e
+        out += A[:, j, :].astype(np.float64) * e  # in double: the allocation's running sums stay the fresh ones
     return SENSITIVITY_MARGIN * out
 
 
@@ -394,13 +394,13 @@ def allocate(g, rows, A, field_frac):
             continue
         P += _effect(A, _delta(opts[best][pick[best]], opts[best][pick[best] + 1]))
         pick[best] += 1
-    P = _undo_spare(opts, pick, A, P, np.where(stuck, np.maximum(P, target), target))  # stuck: no worse
-    return opts, pick, P, floor
+    _undo_spare(opts, pick, A, P, np.where(stuck, np.maximum(P, target), target))  # stuck: no worse
+    return opts, pick, _per_sample(A, base, (os[i] for os, i in zip(opts, pick) if os)), floor  # summed afresh
 
 
 def _undo_spare(opts, pick, A, P, target):
     """Step back every node whose last step up the others have made unneeded (a greedy step early on can be): the
-    dearest first, each only where every row stays within its target at every sample. Returns the new P."""
+    dearest first, each only where every row stays within its target at every sample (pick is updated)."""
     order = sorted((k for k in range(len(opts)) if pick[k] > 0),
                    key=lambda k: opts[k][pick[k] - 1].cost - opts[k][pick[k]].cost)
     for k in order:
@@ -409,7 +409,6 @@ def _undo_spare(opts, pick, A, P, target):
             if not np.all(trial <= target * (1 + 1e-9)):
                 break
             P, pick[k] = trial, pick[k] - 1
-    return P
 
 
 def limiter_scale(law, robot, f, ns, values):
