@@ -2,7 +2,7 @@
 measurements and the benchmark read.
 
 A kernel is an out-of-line runtime function for one mathematical function (`family`) at one accuracy `tier`:
-"exact" (64-bit intermediates), "hi" and "lo" (32-bit arithmetic only: two or three MULS per product on
+"exact" (64-bit intermediates), "hi", "mid" and "lo" (32-bit arithmetic only: one to three MULS per product on
 ARMv6-M). For each: its C signature, the runtime file that defines it, its argument and result formats, its stated
 error bound and its measured cost. The generator picks per node the cheapest kernel of a family whose bound fits the
 node's budget (`choose`); tests/test_kernels.py holds every kernel to its bound against libm (host, under the
@@ -34,7 +34,7 @@ import numpy as np
 
 CYCLE_SAMPLES = 400
 CPUS = ("cortex-m0plus", "cortex-m3")
-TIERS = ("lo", "hi", "exact")
+TIERS = ("lo", "mid", "hi", "exact")
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,12 @@ KERNELS = (
            "nearest of 65 table steps of pi/128 in the quadrant, angle addition with sin d = d, 1 - cos d = d^2/2 "
            "(16x16 products)",
            cycles={"cortex-m0plus": (92, 96), "cortex-m3": (63, 64)}),
+    Kernel("rmc_fx_sincos_mid", "sincos", "mid", "uint64_t", _SINCOS, "rmc_fx_sincos32.c", _PACKED,
+           Bound(1.2e-8, "value"),
+           "the same table, sin d = d - d^3/6 as in hi, 1 - cos d = d^2/2 and its products with sin a, cos a in "
+           "16x16 products (hi's 2e-9, 6.7e-9 for the truncated d^2/2, 1.1e-9 for the 16-bit sin a, cos a, 9.6e-10 "
+           "for d^4/24)",
+           cycles={"cortex-m0plus": (163, 167), "cortex-m3": (109, 110)}),
     Kernel("rmc_fx_sincos_hi", "sincos", "hi", "uint64_t", _SINCOS, "rmc_fx_sincos32.c", _PACKED,
            Bound(2e-9, "value"),
            "the same table, sin d = d - d^3/6, 1 - cos d = d^2/2 - d^4/24 (three-MULS 32x32 top words)",

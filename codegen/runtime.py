@@ -23,7 +23,7 @@ SOURCES = {
     "rmc_fx_limit.c": (("limit",), ()),
     # the 32-bit kernels (codegen/kernels.py)
     "rmc_fx_recip.c": (("recip",), ()),
-    "rmc_fx_sincos32.c": (("sincos_lo", "sincos_hi"), ()),
+    "rmc_fx_sincos32.c": (("sincos_lo", "sincos_mid", "sincos_hi"), ()),
     "rmc_fx_atan2_32.c": (("atan2_lo", "atan2_hi"), ("rmc_fx_recip.c",)),
     "rmc_fx_sqrt32.c": (("sqrt_unit_lo", "sqrt_unit_hi", "sqrt_lo", "sqrt_hi"), ()),
     "rmc_fx_acos32.c": (("acos_lo", "acos_hi", "asin_lo", "asin_hi"), ("rmc_fx_sqrt32.c",)),

@@ -492,9 +492,10 @@ void     rmc_fx_sincos(uint32_t bam, int32_t *s, int32_t *c); /* Q30 */
 int32_t  rmc_fx_atan2(int32_t y, int32_t x);                  /* same scale for y and x; Q29 radians */
 int32_t  rmc_fx_acos(int32_t x, uint32_t *sat);               /* Q30 -> Q29 radians */
 int32_t  rmc_fx_asin(int32_t x, uint32_t *sat);               /* Q30 -> Q29 radians */
-/* The 32-bit kernels (codegen/kernels.py states each one's formats and error bound). sincos_lo/_hi return sin in
+/* The 32-bit kernels (codegen/kernels.py states each one's formats and error bound). sincos_lo/_mid/_hi return sin in
  * the low word and cos in the high word, Q30 each: read them with rmc_fx_sin_of and rmc_fx_cos_of. */
 uint64_t rmc_fx_sincos_lo(uint32_t bam);
+uint64_t rmc_fx_sincos_mid(uint32_t bam);
 uint64_t rmc_fx_sincos_hi(uint32_t bam);
 RMC_FX_LEAF int32_t rmc_fx_sin_of(uint64_t sc) { return rmc_fx_i32((uint32_t)sc); }
 RMC_FX_LEAF int32_t rmc_fx_cos_of(uint64_t sc) { return rmc_fx_i32((uint32_t)(sc >> 32)); }

@@ -1,11 +1,12 @@
-/* rmc fixed-point runtime: sine and cosine of a binary angle in 32-bit arithmetic, at two accuracy tiers
+/* rmc fixed-point runtime: sine and cosine of a binary angle in 32-bit arithmetic, at three accuracy tiers
  * (stated bounds: codegen/kernels.py). Integer-only, see rmc_fx_runtime.h.
  *
  * Both tiers: the quadrant from the top two bits, the nearest of 65 table steps of pi/128 in the quadrant, and
  * the angle addition formulas for the remainder |d| <= pi/256 in sign-magnitude form (every product unsigned):
  *   sin(a +- d) = sin a (1 - e) +- cos a f,  cos(a +- d) = cos a (1 - e) -+ sin a f,
  * with f = sin d and e = 1 - cos d. lo: f = d, e = d^2/2 in 16x16 products (left out: d^3/6 < 3.1e-7).
- * hi: f = d - d^3/6, e = d^2/2 - d^4/24 in three-product 32x32 top words (left out: d^5/120 < 2.4e-12). */
+ * hi: f = d - d^3/6, e = d^2/2 - d^4/24 in three-product 32x32 top words (left out: d^5/120 < 2.4e-12).
+ * mid: f as in hi; e = d^2/2 and the products sin a e, cos a e in 16x16 products (left out: d^4/24 < 9.6e-10). */
 #include "rmc_fx_runtime.h"
 
 /* sin(i pi / 128) for i = 0..64, Q31 rounded (sin(pi/2) = 2^31); cos(i pi / 128) is entry 64 - i */
@@ -65,6 +66,24 @@ uint64_t rmc_fx_sincos_hi(uint32_t bam)
     ec = rmc_fx_umulhi(ca, e << 1);
     S = sa - ((es + 0x1000u) >> 13);
     C = ca - ((ec + 0x1000u) >> 13);
+    fs = (fs + 32u) >> 6;
+    fc = (fc + 32u) >> 6;
+    if (below) { S -= fs; C += fc; } else { S += fs; C -= fc; }
+    return by_quadrant(bam, S, C);
+}
+
+uint64_t rmc_fx_sincos_mid(uint32_t bam)
+{
+    uint32_t r = bam & 0x3FFFFFFFu, i = (r + 0x800000u) >> 24, at = i << 24;
+    uint32_t sa = QUADRANT_SIN[i], ca = QUADRANT_SIN[64u - i];
+    uint32_t below = r < at, mag = below ? at - r : r - at;
+    uint32_t d = rmc_fx_umulhi(mag << 8, 3373259426u);      /* d in Q37, < 2^31 */
+    uint32_t d22 = d >> 15;                                 /* Q22 <= 51472 */
+    uint32_t e28 = (d22 * d22) >> 17;                       /* d^2/2 in Q28 <= 20212 */
+    uint32_t f = d - ((((d22 * e28) >> 13) * 21846u) >> 16);      /* d - d e/3 = d - d^3/6, Q37 */
+    uint32_t es = (sa >> 15) * e28, ec = (ca >> 15) * e28;  /* sin a e, cos a e: Q16 x Q28, Q44 */
+    uint32_t fs = rmc_fx_umulhi(ca, f << 1), fc = rmc_fx_umulhi(sa, f << 1);  /* cos a f, sin a f: Q37 */
+    uint32_t S = sa - ((es + 0x1000u) >> 13), C = ca - ((ec + 0x1000u) >> 13);
     fs = (fs + 32u) >> 6;
     fc = (fc + 32u) >> 6;
     if (below) { S -= fs; C += fc; } else { S += fs; C -= fc; }
