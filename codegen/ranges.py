@@ -542,7 +542,10 @@ def at_consumers(ns, res):
     for k, n in enumerate(ns):
         if n.op in ROUNDED_OPS and res[k].proven and readers[k] and all(
                 ns[c].op in ("add", "sub") and res[c].frac < res[k].frac for c in readers[k]):
-            out[k] = dataclasses.replace(res[k], frac=max(res[c].frac for c in readers[k]))
+            f = max(res[c].frac for c in readers[k])
+            if n.op == "div":  # the dividend shift f + f_b - f_a stays at least -31 (analyse's cap)
+                f = max(f, res[n.args[0]].frac - res[n.args[1]].frac - 31)
+            out[k] = dataclasses.replace(res[k], frac=min(f, res[k].frac))
     return out
 
 
