@@ -17,7 +17,7 @@ BIT_EXACT_INPUTS = 200_000
 # one-argument kernels swept over their domain: stride 1 is every argument
 SWEEPS = {"rmc_fx_recip": 1, "rmc_fx_sqrt_unit_lo": 1, "rmc_fx_sqrt_unit_hi": 1, "rmc_fx_acos_lo": 1,
           "rmc_fx_acos_hi": 1, "rmc_fx_asin_lo": 1, "rmc_fx_asin_hi": 1, "rmc_fx_sincos_lo": 16,
-          "rmc_fx_sincos_hi": 16}
+          "rmc_fx_sincos_mid": 16, "rmc_fx_sincos_hi": 16}
 OPT = ["-O2"]
 
 
