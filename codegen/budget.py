@@ -26,7 +26,7 @@ import numpy as np
 
 from rmc.model import contract
 
-from . import arith, ranges
+from . import arith, graph, ranges
 
 BUDGETS = contract.ERROR_BUDGETS
 
@@ -237,15 +237,11 @@ def _history(ns, dom, nexts):
     the feedforward built from the differences integrates it to at most a few times the error itself, which
     j's own row (eta_d) budgets: the step's xi and the stored difference are not charged with it, only with the
     difference's own rounding and the stored value's."""
-    inputs = _input_nodes(ns, dom)
-    users = {}
-    for k, n in enumerate(ns):
-        for j in n.args:
-            users.setdefault(j, []).append(k)
+    inputs, users = _input_nodes(ns, dom), graph.readers(ns)
     out = {}
     for r in nexts:
         src, read = ns[r.node].args[0], inputs.get((r.field, r.element))
-        subs = users.get(read, [])
+        subs = users[read] if read is not None else []
         if subs and all(ns[k].op == "sub" and tuple(ns[k].args) == (src, read) for k in subs):
             out[(r.field, r.element)] = tuple(subs)
     return out

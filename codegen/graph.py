@@ -43,6 +43,15 @@ def nodes(f):
     return out
 
 
+def readers(ns):
+    """Per node: the nodes that read it, in order (a node reading it twice is listed twice)."""
+    out = [[] for _ in ns]
+    for k, n in enumerate(ns):
+        for j in n.args:
+            out[j].append(k)
+    return out
+
+
 def _is_const(ns, j, value):
     return ns[j].op == "const" and abs(ns[j].value - value) <= 1e-15 * abs(value)
 

@@ -30,7 +30,7 @@ from rmc.model.contract import target_height
 from rmc.model.ops import wrap_np
 
 from . import domain as D
-from .graph import Node, wrapped
+from .graph import Node, readers, wrapped
 
 CAP_BITS = 8          # interval bound used if within 2^8 of the sampled bound
 GUARD_PROVEN = 1      # one bit above an interval bound: rounding at the interval's edge
@@ -534,15 +534,11 @@ def at_consumers(ns, res):
     conversion to write. Its interval fits the coarser format all the more; its consumers' formats are unchanged
     (a sum's is at most its operands' finest). A sampled node keeps its format: the intervals after it start from
     its saturation range there (analyse)."""
-    readers = [[] for _ in ns]
-    for k, n in enumerate(ns):
-        for j in n.args:
-            readers[j].append(k)
     out = list(res)
-    for k, n in enumerate(ns):
-        if n.op in ROUNDED_OPS and res[k].proven and readers[k] and all(
-                ns[c].op in ("add", "sub") and res[c].frac < res[k].frac for c in readers[k]):
-            f = max(res[c].frac for c in readers[k])
+    for k, (n, rs) in enumerate(zip(ns, readers(ns))):
+        if n.op in ROUNDED_OPS and res[k].proven and rs and all(
+                ns[c].op in ("add", "sub") and res[c].frac < res[k].frac for c in rs):
+            f = max(res[c].frac for c in rs)
             if n.op == "div":  # the dividend shift f + f_b - f_a stays at least -31 (analyse's cap)
                 f = max(f, res[n.args[0]].frac - res[n.args[1]].frac - 31)
             out[k] = dataclasses.replace(res[k], frac=min(f, res[k].frac))

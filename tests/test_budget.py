@@ -90,17 +90,22 @@ def test_presets_keep_their_predicted_bounds(robot):
     assert all(c.within for c in checks), [c for c in checks if not c.within]
 
 
+def _sensitivities(p):
+    """(Graph, A, B) of a plan's budget, as plan_budget computes them."""
+    values = budget.task_values(p.nodes, p.dom)
+    scale = budget.limiter_scale(p.law, p.robot, p.law.function(p.robot), p.nodes, values)
+    history, cut = budget.history_cut(p.nodes, p.dom, [r for r in p.budget.rows if r.kind == "next"])
+    A, B = budget.budget_sensitivities(p.nodes, values, list(p.budget.rows), history, cut, scale, p.law)
+    return arith.Graph(p.nodes, p.ranges), A, B
+
+
 @pytest.mark.parametrize("law", FX_LAWS)
 def test_allocation_meets_every_target_it_can(law):
     """At every sample every row meets its budget, or FLOOR_FACTOR times that sample's floor where the floor is
     over the budget, or sits at its floor; the plan reports the worst sample; a looser budget never costs more."""
     p = fixed.plan(law, JR2)
     b = p.budget
-    g = arith.Graph(p.nodes, p.ranges)
-    values = budget.task_values(p.nodes, p.dom)
-    scale = budget.limiter_scale(p.law, p.robot, p.law.function(p.robot), p.nodes, values)
-    history, cut = budget.history_cut(p.nodes, p.dom, [r for r in b.rows if r.kind == "next"])
-    A, B = budget.budget_sensitivities(p.nodes, values, list(b.rows), history, cut, scale, p.law)
+    g, A, B = _sensitivities(p)
     opts, pick, P, F = budget.allocate(g, list(b.rows), B, p.formats())
     target = np.maximum(np.array([r.budget for r in b.rows])[:, None], budget.FLOOR_FACTOR * F)
     ok = (P <= target * (1 + 1e-9)) | (P <= F * (1 + 1e-6))
@@ -117,11 +122,7 @@ def test_allocation_keeps_no_spare_upgrade():
     """No node can step back one Option with every row still within its target (or no worse where it was stuck)."""
     p = fixed.plan("resolved_fd", JR2)
     b = p.budget
-    g = arith.Graph(p.nodes, p.ranges)
-    values = budget.task_values(p.nodes, p.dom)
-    scale = budget.limiter_scale(p.law, p.robot, p.law.function(p.robot), p.nodes, values)
-    history, cut = budget.history_cut(p.nodes, p.dom, [r for r in b.rows if r.kind == "next"])
-    _, B = budget.budget_sensitivities(p.nodes, values, list(b.rows), history, cut, scale, p.law)
+    g, _, B = _sensitivities(p)
     opts, pick, P, F = budget.allocate(g, list(b.rows), B, p.formats())
     target = np.maximum(np.maximum(np.array([r.budget for r in b.rows])[:, None], budget.FLOOR_FACTOR * F), P)
     stepped = [k for k in range(len(opts)) if pick[k] > 0]

@@ -255,10 +255,8 @@ def test_results_read_only_by_coarser_sums_are_rounded_once(law):
     from its saturation range there)."""
     p = plan(law)
     src = controller.generate(law, "fx", JR2).files[f"rmc_{law}_fx.c"]
-    readers = {k: [c for c, n in enumerate(p.nodes) if k in n.args] for k in range(len(p.nodes))}
     moved = 0
-    for k, n in enumerate(p.nodes):
-        rs = readers[k]
+    for k, (n, rs) in enumerate(zip(p.nodes, graph.readers(p.nodes))):
         if n.op not in ranges.ROUNDED_OPS or not rs or not all(p.nodes[c].op in ("add", "sub") for c in rs):
             continue
         finest = max(p.ranges[c].frac for c in rs)
