@@ -113,6 +113,7 @@ class Field:
     def intervals(self, robot):
         iv = tuple(self.domain(robot))
         assert len(iv) == self.length, self.name
+        assert all(lo <= hi for lo, hi in iv), f"{self.name}: an empty interval (the C clamps need lo <= hi)"
         return iv
 
     def unit_text(self):

@@ -39,7 +39,7 @@ RMC_FX_LEAF uint32_t asin_excess(uint32_t t, int hi)
 RMC_FX_LEAF uint32_t unit_angle(uint32_t a, uint32_t *small, int hi)
 {
     uint32_t n, t;
-    unsigned j = 0u;
+    unsigned j;
     *small = a <= 0x20000000u;
     if (*small) {
         t = a << 2;                                         /* Q32 */
@@ -48,10 +48,7 @@ RMC_FX_LEAF uint32_t unit_angle(uint32_t a, uint32_t *small, int hi)
     n = (0x40000000u - a) << 1;                            /* (1 - a)/2 in Q32, < 2^30 */
     if (n == 0u) return 0u;
     /* n 4^j in [2^30, 2^32) */
-    if ((n >> 16) == 0u) { n <<= 16; j += 8u; }
-    if ((n >> 24) == 0u) { n <<= 8; j += 4u; }
-    if ((n >> 28) == 0u) { n <<= 4; j += 2u; }
-    if ((n >> 30) == 0u) { n <<= 2; j += 1u; }
+    j = rmc_fx_normalise_even(&n) / 2u;
     t = (hi ? rmc_fx_sqrt_unit_hi(n) : rmc_fx_sqrt_unit_lo(n)) >> (j - 1u);  /* sqrt, Q32 */
     return (t + asin_excess(t, hi) + 1u) >> 1;              /* 2 asin t, Q30 */
 }

@@ -19,12 +19,7 @@ RMC_FX_LEAF uint32_t octant_ratio(int32_t y, int32_t x, uint32_t *k, uint32_t *m
     if (ay > ax) { uint32_t t = ax; ax = ay; ay = t; quarters = 2u; m = 1u; }  /* pi/2 - t */
     if (x < 0) { quarters = 4u - quarters; m ^= 1u; }                            /* pi - angle */
     if (ax >> 31) { ax >>= 1; ay >>= 1; }  /* |INT32_MIN|: ay loses its lowest bit, 2^-31 relative */
-    /* ax into [2^30, 2^31) so that ax + ay fits (no count-leading-zeros on ARMv6-M) */
-    if ((ax >> 15) == 0u) { ax <<= 16; ay <<= 16; }
-    if ((ax >> 23) == 0u) { ax <<= 8; ay <<= 8; }
-    if ((ax >> 27) == 0u) { ax <<= 4; ay <<= 4; }
-    if ((ax >> 29) == 0u) { ax <<= 2; ay <<= 2; }
-    if ((ax >> 30) == 0u) { ax <<= 1; ay <<= 1; }
+    (void)rmc_fx_normalise(&ax, &ay, 1u);  /* ax (!= 0: ay <= ax) into [2^30, 2^31), so that ax + ay fits */
     if ((ay >> 8) * 77u > (ax >> 3)) {  /* ay / ax > 32/77 = 0.4156 (the exact threshold does not matter) */
         num = ax - ay;                     /* t = pi/4 - atan q */
         den = ax + ay;

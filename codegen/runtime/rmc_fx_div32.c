@@ -2,14 +2,11 @@
  * codegen/kernels.py. Integer-only, see rmc_fx_runtime.h. */
 #include "rmc_fx_runtime.h"
 
-/* |a| moved into [2^31, 2^32) (a != 0); *k += the left shift (no count-leading-zeros on ARMv6-M) */
+/* |a| moved into [2^31, 2^32) (a != 0); *k += the left shift */
 RMC_FX_LEAF uint32_t normalised(uint32_t a, int *k)
 {
-    if ((a >> 16) == 0u) { a <<= 16; *k += 16; }
-    if ((a >> 24) == 0u) { a <<= 8; *k += 8; }
-    if ((a >> 28) == 0u) { a <<= 4; *k += 4; }
-    if ((a >> 30) == 0u) { a <<= 2; *k += 2; }
-    if ((a >> 31) == 0u) { a <<= 1; *k += 1; }
+    uint32_t unused = 0u;
+    *k += (int)rmc_fx_normalise(&a, &unused, 0u);
     return a;
 }
 

@@ -217,6 +217,11 @@ RMC_FX_LEAF uint64_t rmc_fx_mul_bits(int32_t a, int32_t b)
     if (a < 0) corr += ub;
     if (b < 0) corr += ua;
     return rmc_fx_umul64(ua, ub) - ((uint64_t)corr << 32);
+#elif defined(__GNUC__) && (defined(__ARM_ARCH_7M__) || defined(__ARM_ARCH_7EM__))
+    /* one SMULL: GCC 12 sometimes builds the product from UMULL and two corrections instead */
+    uint32_t lo, hi;
+    __asm__("smull %0, %1, %2, %3" : "=r"(lo), "=r"(hi) : "r"(a), "r"(b));
+    return ((uint64_t)hi << 32) | lo;
 #else
     return (uint64_t)((int64_t)a * (int64_t)b);
 #endif
@@ -358,9 +363,52 @@ RMC_FX_INLINE int32_t rmc_fx_mul3(int32_t a, int32_t b, unsigned s)
 #if defined(__ARM_ARCH_6M__) && defined(__GNUC__)
     __asm__("" : "+l"(bh), "+l"(bl));
 #endif
-    top = ah * bh + rmc_fx_asr32(ah * bl, 16u) + rmc_fx_asr32(al * bh, 16u) + 1;
-    if (s == 32u) return top;
-    return rmc_fx_asr32(rmc_fx_asr32(top, s - 33u) + 1, 1u);  /* rounded as in rmc_fx_cvt */
+    top = ah * bh + rmc_fx_asr32(ah * bl, 16u) + rmc_fx_asr32(al * bh, 16u);
+    if (s == 32u) return top + 1;
+    /* rounded as in rmc_fx_cvt, floor((floor((top + 1) / 2^k) + 1) / 2) with k = s - 33, in one shift: it is
+     * floor((top + 1 + 2^k) / 2^(k+1)), and top + 1 + 2^k < 2^31. ARMv6-M keeps the two shifts where 1 + 2^k is
+     * no 8-bit immediate (its load would cost more than the shift it saves) */
+#if defined(__ARM_ARCH_6M__)
+    if (s > 40u) return rmc_fx_asr32(rmc_fx_asr32(top + 1, s - 33u) + 1, 1u);
+#endif
+    return rmc_fx_asr32(top + (int32_t)(1u + (1u << (s - 33u))), s - 32u);
+}
+
+/* *a (0 < *a < 2^(32-s), s = 0 or 1) and *b shifted left together until *a's top bit is bit 31 - s; returns the
+ * shift. One CLZ where the CPU has it, a binary search on ARMv6-M (and in portable C): the same integers */
+RMC_FX_LEAF unsigned rmc_fx_normalise(uint32_t *a, uint32_t *b, unsigned s)
+{
+#if defined(__GNUC__) && defined(__ARM_FEATURE_CLZ) && !defined(RMC_FX_PORTABLE_ARITH)
+    const unsigned k = (unsigned)__builtin_clz(*a) - s;
+    *a <<= k;
+    *b <<= k;
+    return k;
+#else
+    unsigned k = 0u;
+    if ((*a >> (16u - s)) == 0u) { *a <<= 16; *b <<= 16; k += 16u; }
+    if ((*a >> (24u - s)) == 0u) { *a <<= 8; *b <<= 8; k += 8u; }
+    if ((*a >> (28u - s)) == 0u) { *a <<= 4; *b <<= 4; k += 4u; }
+    if ((*a >> (30u - s)) == 0u) { *a <<= 2; *b <<= 2; k += 2u; }
+    if ((*a >> (31u - s)) == 0u) { *a <<= 1; *b <<= 1; k += 1u; }
+    return k;
+#endif
+}
+
+/* *a != 0 shifted left by the even amount that brings it into [2^30, 2^32) (for square roots); returns the shift */
+RMC_FX_LEAF unsigned rmc_fx_normalise_even(uint32_t *a)
+{
+#if defined(__GNUC__) && defined(__ARM_FEATURE_CLZ) && !defined(RMC_FX_PORTABLE_ARITH)
+    const unsigned k = (unsigned)__builtin_clz(*a) & ~1u;
+    *a <<= k;
+    return k;
+#else
+    unsigned k = 0u;
+    if ((*a >> 16) == 0u) { *a <<= 16; k += 16u; }
+    if ((*a >> 24) == 0u) { *a <<= 8; k += 8u; }
+    if ((*a >> 28) == 0u) { *a <<= 4; k += 4u; }
+    if ((*a >> 30) == 0u) { *a <<= 2; k += 2u; }
+    return k;
+#endif
 }
 
 /* Unsigned top words in 32-bit arithmetic, for the kernels (bounds in codegen/kernels.py). ARMv6-M has no long
@@ -442,11 +490,14 @@ RMC_FX_INLINE int32_t rmc_fx_ceil_int(int32_t a, unsigned f)
     return (int32_t)rmc_fx_asr64((int64_t)a + (((int64_t)1 << f) - 1), f);
 }
 
-/* clamp to [lo, hi], flagging */
+/* clamp to [lo, hi] (lo <= hi), flagging. In range is one unsigned compare: a - lo, wrapped, exceeds hi - lo
+ * exactly when a is outside */
 RMC_FX_INLINE int32_t rmc_fx_clamp(int32_t a, int32_t lo, int32_t hi, uint32_t *flag)
 {
-    if (a < lo) { *flag = 1u; return lo; }
-    if (a > hi) { *flag = 1u; return hi; }
+    if ((uint32_t)a - (uint32_t)lo > (uint32_t)hi - (uint32_t)lo) {
+        *flag = 1u;
+        return a < lo ? lo : hi;
+    }
     return a;
 }
 

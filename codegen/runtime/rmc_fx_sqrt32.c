@@ -49,10 +49,7 @@ RMC_FX_LEAF int32_t sqrt_scaled(int32_t a, int s, uint32_t *sat, int hi)
         return 0;
     }
     if ((unsigned)s + 64u > 128u) e = s > 0 ? 64 : -64;  /* the same result (saturated; 0), no overflow below */
-    if ((n >> 16) == 0u) { n <<= 16; e -= 16; }
-    if ((n >> 24) == 0u) { n <<= 8; e -= 8; }
-    if ((n >> 28) == 0u) { n <<= 4; e -= 4; }
-    if ((n >> 30) == 0u) { n <<= 2; e -= 2; }
+    e -= (int)rmc_fx_normalise_even(&n);
     if (e & 1) {  /* a 2^s = n 2^e with e even: n < 2^31 doubles; n >= 2^31 had two zero bits shifted in */
         if (n >> 31) { n >>= 1; ++e; } else { n <<= 1; --e; }
     }

@@ -140,6 +140,29 @@ int main(int argc, char **argv)
     }
     report("rmc_fx_mul3", e, "of its stated bound", n, 1.0);
 
+    /* 3-MULS product: its one-shift rounding gives the two-shift form's integers (the bound above is of those) */
+    e = 0;
+    for (k = 0; k < n; ++k) {
+        int32_t a = any_i32(k), b = second_i32(k);
+        unsigned s = 33u + (unsigned)(k % 30);
+        int64_t ah = a >> 16, bh = b >> 16, al = a & 0xFFFF, bl = b & 0xFFFF;
+        int64_t top = ah * bh + ((ah * bl) >> 16) + ((al * bh) >> 16) + 1;
+        int64_t two_shifts = ((top >> (s - 33u)) + 1) >> 1;
+        if (rmc_fx_mul3(a, b, s) != two_shifts) e = 1;
+    }
+    report("rmc_fx_mul3 rounding", e, "differences from the two-shift form", n, 0);
+
+    /* clamp, lo <= hi: the value and the flag against two comparisons */
+    e = 0;
+    for (k = 0; k < n; ++k) {
+        int32_t a = any_i32(k), lo = second_i32(k), hi = any_i32(k), t, ref;
+        uint32_t flag = 0u;
+        if (lo > hi) { t = lo; lo = hi; hi = t; }
+        ref = a < lo ? lo : a > hi ? hi : a;
+        if (rmc_fx_clamp(a, lo, hi, &flag) != ref || flag != (uint32_t)(ref != a)) e = 1;
+    }
+    report("rmc_fx_clamp", e, "differences from two comparisons", n, 0);
+
     /* cvt */
     e = 0;
     for (k = 0; k < n; ++k) {
