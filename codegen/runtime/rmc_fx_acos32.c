@@ -18,7 +18,7 @@ RMC_FX_LEAF uint32_t unit_magnitude(int32_t x, uint32_t *sat)
 }
 
 /* asin t - t (Q32) for t in [0, 1/2] (Q32) */
-RMC_FX_LEAF uint32_t asin_excess(uint32_t t, int hi)
+RMC_FX_SHARED uint32_t asin_excess(uint32_t t, int hi)
 {
     uint32_t z = rmc_fx_umulhi(t, t), r;                 /* t^2, Q32 */
     if (hi) {
@@ -36,7 +36,7 @@ RMC_FX_LEAF uint32_t asin_excess(uint32_t t, int hi)
 }
 
 /* For a = |x| (Q30, <= 1): *small = a <= 1/2, and then asin a, else acos a; Q30 */
-RMC_FX_LEAF uint32_t unit_angle(uint32_t a, uint32_t *small, int hi)
+RMC_FX_SHARED uint32_t unit_angle(uint32_t a, uint32_t *small, int hi)
 {
     uint32_t n, t;
     unsigned j;

@@ -12,7 +12,7 @@ static const uint32_t QUARTER_PI_Q30[5] = {0u, 843314857u, 1686629713u, 25299445
 
 /* The first-octant ratio q in Q32 of (x, y) != (0, 0): at most 0.4156, below the true ratio by at most 2.7e-9
  * relative (the reciprocal) + 3 LSB. The angle is k pi/4 + atan q or k pi/4 - atan q (*minus), negated for y < 0. */
-RMC_FX_LEAF uint32_t octant_ratio(int32_t y, int32_t x, uint32_t *k, uint32_t *minus)
+RMC_FX_SHARED uint32_t octant_ratio(int32_t y, int32_t x, uint32_t *k, uint32_t *minus)
 {
     uint32_t ax = x < 0 ? 0u - (uint32_t)x : (uint32_t)x, ay = y < 0 ? 0u - (uint32_t)y : (uint32_t)y, num, den;
     uint32_t quarters = 0u, m = 0u;  /* angle = quarters pi/4 + (-1)^m t of the first-octant angle t */
@@ -37,7 +37,7 @@ RMC_FX_LEAF uint32_t octant_ratio(int32_t y, int32_t x, uint32_t *k, uint32_t *m
 }
 
 /* the angle in Q29 from its parts (octant_ratio) and a = atan q (Q32) */
-RMC_FX_LEAF int32_t unfold(int32_t y, uint32_t k, uint32_t minus, uint32_t a)
+RMC_FX_SHARED int32_t unfold(int32_t y, uint32_t k, uint32_t minus, uint32_t a)
 {
     a = (a + 2u) >> 2;  /* Q30 */
     a = ((minus ? QUARTER_PI_Q30[k] - a : QUARTER_PI_Q30[k] + a) + 1u) >> 1;

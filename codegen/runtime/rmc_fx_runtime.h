@@ -44,6 +44,14 @@
 #define RMC_FX_LEAF static inline
 #endif
 
+/* helpers inlined in speed builds and kept as one copy at -Os: the parts of a kernel its tiers share (the tier an
+ * argument, its branches folded when inlined) and the clamp of the inputs (one call per element at -Os) */
+#if defined(__GNUC__) && defined(__OPTIMIZE_SIZE__) && !defined(__clang__)
+#define RMC_FX_SHARED static __attribute__((noinline, noclone, unused))
+#else
+#define RMC_FX_SHARED RMC_FX_LEAF
+#endif
+
 /* Arithmetic is done on the two's-complement bit patterns as uint64_t (wrapping, defined) wherever the exact
  * result is known to fit, and converted back only for values in range: no signed overflow. The conversions back
  * and the floor shifts are written in portable C99 (no implementation-defined shift or conversion); with GCC
@@ -492,7 +500,7 @@ RMC_FX_INLINE int32_t rmc_fx_ceil_int(int32_t a, unsigned f)
 
 /* clamp to [lo, hi] (lo <= hi), flagging. In range is one unsigned compare: a - lo, wrapped, exceeds hi - lo
  * exactly when a is outside */
-RMC_FX_INLINE int32_t rmc_fx_clamp(int32_t a, int32_t lo, int32_t hi, uint32_t *flag)
+RMC_FX_SHARED int32_t rmc_fx_clamp(int32_t a, int32_t lo, int32_t hi, uint32_t *flag)
 {
     if ((uint32_t)a - (uint32_t)lo > (uint32_t)hi - (uint32_t)lo) {
         *flag = 1u;

@@ -21,7 +21,7 @@ static const uint32_t QUADRANT_SIN[65] = {
 
 /* sin and cos of bam, packed (rmc_fx_sin_of, rmc_fx_cos_of), from S = sin x and C = cos x (Q31, in [0, 2^31]) of
  * its angle x within the quadrant; Q30 rounded */
-RMC_FX_LEAF uint64_t by_quadrant(uint32_t bam, uint32_t S, uint32_t C)
+RMC_FX_SHARED uint64_t by_quadrant(uint32_t bam, uint32_t S, uint32_t C)
 {
     uint32_t s30 = (S + 1u) >> 1, c30 = (C + 1u) >> 1, sw, cw;  /* sin and cos words */
     switch (bam >> 30) {

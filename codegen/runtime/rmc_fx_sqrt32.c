@@ -24,7 +24,7 @@ RMC_FX_LEAF uint32_t residual(uint32_t n, uint32_t s)
  * the seed (the factor (3 - x y^2)/2 positive, x y^2 rounded up: y' <= 1/sqrt(x), 1 - x y'^2 <= 2^-12.4), then
  * s = x y' and Heron steps s' = s + (x - s^2) y'/2: with s = sqrt(x) (1 - e) and y' = (1 - h)/sqrt(x) a step leaves
  * sqrt(x) (1 - e^2/2 - e h), below sqrt(x). Every product rounds down. hi: two Heron steps, lo: one. */
-RMC_FX_LEAF uint32_t sqrt_unit(uint32_t n, int hi)
+RMC_FX_SHARED uint32_t sqrt_unit(uint32_t n, int hi)
 {
     uint32_t y = RSQRT_SEED[(n >> 25) - 32u], s;
     uint32_t v = rmc_fx_umulhi(n, y * y) + 3u;             /* x y^2, Q30, rounded up (y^2 < 2^32) */
