@@ -266,9 +266,11 @@ RMC_FX_INLINE int32_t rmc_fx_cvt(int32_t a, int d, uint32_t *sat)
         return rmc_fx_i32(u);
     }
     if (d <= -32) return 0;  /* |a| / 2^32 < 1/2, and -1/2 rounds up */
-    if (d == -1) return rmc_fx_asr32(a, 1u) + (int32_t)((uint32_t)a & 1u);
-    /* floor((floor(a / 2^(k-1)) + 1) / 2) = floor(a / 2^k + 1/2): two shifts and an add, |a / 2^(k-1)| <= 2^30 */
-    return rmc_fx_asr32(rmc_fx_asr32(a, (unsigned)(-d - 1)) + 1, 1u);
+    {   /* floor(a / 2^k + 1/2) = floor((b + 1) / 2) with b = floor(a / 2^(k-1)), and that is b - floor(b / 2):
+         * a shift and a subtraction more (one instruction on ARMv7-M), never out of range */
+        const int32_t b = rmc_fx_asr32(a, (unsigned)(-d - 1));
+        return b - rmc_fx_asr32(b, 1u);
+    }
 }
 
 /* (a*2^da + b*2^db) / 2^s, rounded once: da, db <= 31 (the exact sum fits: |sum| < 2^63) */
