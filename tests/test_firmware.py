@@ -251,6 +251,21 @@ def test_generated_fixed_step_on_target_is_bit_exact_with_the_host_build(cpu, la
     assert first is None
 
 
+@pytest.mark.parametrize("law", ["resolved", "resolved_fd"])
+def test_size_build_of_the_fixed_step_is_bit_exact_with_the_host_build(law, monkeypatch):
+    """At -Os the runtime keeps the kernels' shared parts and the clamp out of line (RMC_FX_SHARED): the same
+    integers as the host build all the same."""
+    monkeypatch.delenv(build.SOURCES_ENV, raising=False)
+    img = build.build("cortex-m0plus", "fixed", law, JR2, "-Os")
+    ctrl = EmulatedController("cortex-m0plus", "fixed", law, JR2, image=img)
+    rec = pil.Recording(ctrl)
+    rho, rd, rdd, etas = sample_inputs(12)
+    for k in range(len(rho)):
+        rec.step(etas[k], rho[k], rd[k], rdd[k])
+    first, _ = pil.compare(CController(img.controller), rec)
+    assert first is None
+
+
 def test_layout_table_comes_from_the_contract(monkeypatch):
     """The emulator reads every field's offset from the image (rmc_fw_layout, written from the contract): the
     state of resolved_fd, set through it, is what the host build reads back from the same bytes."""
