@@ -110,11 +110,11 @@ KERNELS = (
            "the same table, sin d = d - d^3/6 as in hi, 1 - cos d = d^2/2 and its products with sin a, cos a in "
            "16x16 products (hi's 2e-9, 6.7e-9 for the truncated d^2/2, 1.1e-9 for the 16-bit sin a, cos a, 9.6e-10 "
            "for d^4/24)",
-           cycles={"cortex-m0plus": (163, 167), "cortex-m3": (109, 110)}),
+           cycles={"cortex-m0plus": (163, 166), "cortex-m3": (109, 110)}),
     Kernel("rmc_fx_sincos_hi", "sincos", "hi", "uint64_t", _SINCOS, "rmc_fx_sincos32.c", _PACKED,
            Bound(2e-9, "value"),
            "the same table, sin d = d - d^3/6, 1 - cos d = d^2/2 - d^4/24 (three-MULS 32x32 top words)",
-           cycles={"cortex-m0plus": (211, 215), "cortex-m3": (140, 141)}),
+           cycles={"cortex-m0plus": (209, 214), "cortex-m3": (137, 138)}),
     Kernel("rmc_fx_sincos", "sincos", "exact", "void", _SINCOS + (("int32_t *", "s"), ("int32_t *", "c")),
            "rmc_fx_sincos.c", "bam: binary angle, 2^32 per turn (rmc_fx_bam) -> *s, *c in Q30",
            Bound(4e-9, "value"),

@@ -19,7 +19,7 @@ RMC_FX_SHARED uint32_t octant_ratio(int32_t y, int32_t x, uint32_t *k, uint32_t 
     if (ay > ax) { uint32_t t = ax; ax = ay; ay = t; quarters = 2u; m = 1u; }  /* pi/2 - t */
     if (x < 0) { quarters = 4u - quarters; m ^= 1u; }                            /* pi - angle */
     if (ax >> 31) { ax >>= 1; ay >>= 1; }  /* |INT32_MIN|: ay loses its lowest bit, 2^-31 relative */
-    (void)rmc_fx_normalise(&ax, &ay, 1u);  /* ax (!= 0: ay <= ax) into [2^30, 2^31), so that ax + ay fits */
+    (void)rmc_fx_normalise(&ax, &ay, 1u, 0);  /* ax (!= 0: ay <= ax) into [2^30, 2^31), so that ax + ay fits */
     if ((ay >> 8) * 77u > (ax >> 3)) {  /* ay / ax > 32/77 = 0.4156 (the exact threshold does not matter) */
         num = ax - ay;                     /* t = pi/4 - atan q */
         den = ax + ay;

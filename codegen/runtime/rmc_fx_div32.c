@@ -6,7 +6,7 @@
 RMC_FX_LEAF uint32_t normalised(uint32_t a, int *k)
 {
     uint32_t unused = 0u;
-    *k += (int)rmc_fx_normalise(&a, &unused, 0u);
+    *k += (int)rmc_fx_normalise(&a, &unused, 0u, 0);
     return a;
 }
 

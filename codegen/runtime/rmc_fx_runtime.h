@@ -379,17 +379,18 @@ RMC_FX_INLINE int32_t rmc_fx_mul3(int32_t a, int32_t b, unsigned s)
      * floor((top + 1 + 2^k) / 2^(k+1)), and top + 1 + 2^k < 2^31. ARMv6-M keeps the two shifts where 1 + 2^k is
      * no 8-bit immediate (its load would cost more than the shift it saves) */
 #if defined(__ARM_ARCH_6M__)
-    if (s > 40u) return rmc_fx_asr32(rmc_fx_asr32(top + 1, s - 33u) + 1, 1u);
+    if ((1u << (s - 33u)) + 1u > 255u) return rmc_fx_asr32(rmc_fx_asr32(top + 1, s - 33u) + 1, 1u);
 #endif
     return rmc_fx_asr32(top + (int32_t)(1u + (1u << (s - 33u))), s - 32u);
 }
 
-/* *a (0 < *a < 2^(32-s), s = 0 or 1) and *b shifted left together until *a's top bit is bit 31 - s; returns the
- * shift. One CLZ where the CPU has it, a binary search on ARMv6-M (and in portable C): the same integers */
-RMC_FX_LEAF unsigned rmc_fx_normalise(uint32_t *a, uint32_t *b, unsigned s)
+/* *a (0 < *a < 2^(32-s), s = 0 or 1) and *b shifted left together until *a's top bit is bit 31 - s, or with even
+ * (s = 0, for square roots) by the even shift that brings *a into [2^30, 2^32); returns the shift. One CLZ where
+ * the CPU has it, a binary search on ARMv6-M (and in portable C): the same integers */
+RMC_FX_LEAF unsigned rmc_fx_normalise(uint32_t *a, uint32_t *b, unsigned s, int even)
 {
 #if defined(__GNUC__) && defined(__ARM_FEATURE_CLZ) && !defined(RMC_FX_PORTABLE_ARITH)
-    const unsigned k = (unsigned)__builtin_clz(*a) - s;
+    const unsigned k = ((unsigned)__builtin_clz(*a) - s) & (even ? ~1u : ~0u);
     *a <<= k;
     *b <<= k;
     return k;
@@ -399,26 +400,16 @@ RMC_FX_LEAF unsigned rmc_fx_normalise(uint32_t *a, uint32_t *b, unsigned s)
     if ((*a >> (24u - s)) == 0u) { *a <<= 8; *b <<= 8; k += 8u; }
     if ((*a >> (28u - s)) == 0u) { *a <<= 4; *b <<= 4; k += 4u; }
     if ((*a >> (30u - s)) == 0u) { *a <<= 2; *b <<= 2; k += 2u; }
-    if ((*a >> (31u - s)) == 0u) { *a <<= 1; *b <<= 1; k += 1u; }
+    if (!even && (*a >> (31u - s)) == 0u) { *a <<= 1; *b <<= 1; k += 1u; }
     return k;
 #endif
 }
 
-/* *a != 0 shifted left by the even amount that brings it into [2^30, 2^32) (for square roots); returns the shift */
+/* *a != 0 shifted left by the even amount that brings it into [2^30, 2^32); returns the shift */
 RMC_FX_LEAF unsigned rmc_fx_normalise_even(uint32_t *a)
 {
-#if defined(__GNUC__) && defined(__ARM_FEATURE_CLZ) && !defined(RMC_FX_PORTABLE_ARITH)
-    const unsigned k = (unsigned)__builtin_clz(*a) & ~1u;
-    *a <<= k;
-    return k;
-#else
-    unsigned k = 0u;
-    if ((*a >> 16) == 0u) { *a <<= 16; k += 16u; }
-    if ((*a >> 24) == 0u) { *a <<= 8; k += 8u; }
-    if ((*a >> 28) == 0u) { *a <<= 4; k += 4u; }
-    if ((*a >> 30) == 0u) { *a <<= 2; k += 2u; }
-    return k;
-#endif
+    uint32_t unused = 0u;
+    return rmc_fx_normalise(a, &unused, 0u, 1);
 }
 
 /* Unsigned top words in 32-bit arithmetic, for the kernels (bounds in codegen/kernels.py). ARMv6-M has no long

@@ -49,12 +49,21 @@ uint64_t rmc_fx_sincos_lo(uint32_t bam)
     return by_quadrant(bam, S, C);
 }
 
-uint64_t rmc_fx_sincos_hi(uint32_t bam)
+/* hi's and mid's table step: the nearest step a = i pi/128 (2^24 per step in the quadrant's 2^30) to bam's angle
+ * within the quadrant, its sin and cos (*sa, *ca, Q31), whether the angle is below it (*below), and the remainder's
+ * magnitude d in Q37 (< 2^31): mag 2^8 (2 pi 2^29) / 2^32 */
+RMC_FX_SHARED uint32_t table_step(uint32_t bam, uint32_t *sa, uint32_t *ca, uint32_t *below)
 {
     uint32_t r = bam & 0x3FFFFFFFu, i = (r + 0x800000u) >> 24, at = i << 24;
-    uint32_t sa = QUADRANT_SIN[i], ca = QUADRANT_SIN[64u - i];
-    uint32_t below = r < at, mag = below ? at - r : r - at;
-    uint32_t d = rmc_fx_umulhi(mag << 8, 3373259426u);      /* mag 2^8 (2 pi 2^29) / 2^32: d in Q37, < 2^31 */
+    *sa = QUADRANT_SIN[i];
+    *ca = QUADRANT_SIN[64u - i];
+    *below = r < at;
+    return rmc_fx_umulhi((*below ? at - r : r - at) << 8, 3373259426u);
+}
+
+uint64_t rmc_fx_sincos_hi(uint32_t bam)
+{
+    uint32_t sa, ca, below, d = table_step(bam, &sa, &ca, &below);
     uint32_t e = rmc_fx_umulhi(d << 1, d);                  /* d^2/2 in Q44, < 1.33e9 */
     uint32_t e28 = e >> 16, d22 = d >> 15;           /* Q28 <= 20212, Q22 <= 51472: for the small terms */
     uint32_t f = d - ((((d22 * e28) >> 13) * 21846u) >> 16);      /* d - d e/3 = d - d^3/6, Q37 */
@@ -74,10 +83,7 @@ uint64_t rmc_fx_sincos_hi(uint32_t bam)
 
 uint64_t rmc_fx_sincos_mid(uint32_t bam)
 {
-    uint32_t r = bam & 0x3FFFFFFFu, i = (r + 0x800000u) >> 24, at = i << 24;
-    uint32_t sa = QUADRANT_SIN[i], ca = QUADRANT_SIN[64u - i];
-    uint32_t below = r < at, mag = below ? at - r : r - at;
-    uint32_t d = rmc_fx_umulhi(mag << 8, 3373259426u);      /* d in Q37, < 2^31 */
+    uint32_t sa, ca, below, d = table_step(bam, &sa, &ca, &below);
     uint32_t d22 = d >> 15;                                 /* Q22 <= 51472 */
     uint32_t e28 = (d22 * d22) >> 17;                       /* d^2/2 in Q28 <= 20212 */
     uint32_t f = d - ((((d22 * e28) >> 13) * 21846u) >> 16);      /* d - d e/3 = d - d^3/6, Q37 */
