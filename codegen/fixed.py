@@ -12,7 +12,7 @@ import math
 
 from rmc.model import contract
 
-from . import arith, budget, cheader, domain, ranges, runtime
+from . import arith, budget, cheader, domain, ranges, runtime, table
 from .cheader import prefix
 from .variants import VARIANTS
 
@@ -218,76 +218,168 @@ def _bad_state(p):
     return " || ".join(terms)
 
 
-def _outputs(p):
-    """Statements copying the graph's outputs into out, the flags into `flags`, next state into `nx_<field>`."""
+def _copies(p, kind):
+    """[(field, index, source node, format change)] of the graph's outputs bound to kind ("out" or "next"), field
+    by field in order of their first element, each field's elements by index."""
     f = p.law.function(p.robot)
     fracs = p.formats()
-    v = _namer(p.nodes, [r.frac for r in p.ranges])
-    lines = []
-    for k, n in enumerate(p.nodes):
-        if n.op != "output":
-            continue
-        src = n.args[0]
-        target = p.law.bind_out[f.name_out(n.output[0])]
-        if target[0] == "status":
-            lines.append(f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {max(p.ranges[src].frac, 0)}u);")
-            continue
-        name = target[1]
-        value = arith.cvt_expr(v(src), fracs[name] - p.ranges[src].frac)
-        if target[0] == "out":
-            lines.append(f"out->{name}[{n.output[1]}] = {value};")
-    return lines
-
-
-def _write_next(p):
-    """The next state, written straight into s after the status word (element by element: a copy loop would
-    become a memcpy call); the interval bound proves each conversion cannot saturate."""
-    f = p.law.function(p.robot)
-    fracs = p.formats()
-    v = _namer(p.nodes, [r.frac for r in p.ranges])
-    lines = []
+    by_field = {}
     for n in p.nodes:
         if n.op != "output":
             continue
         target = p.law.bind_out[f.name_out(n.output[0])]
-        if target[0] != "next":
-            continue
-        src, name = n.args[0], target[1]
+        if target[0] == kind:
+            src = n.args[0]
+            by_field.setdefault(target[1], []).append((n.output[1], src, fracs[target[1]] - p.ranges[src].frac))
+    return [(name, i, src, d) for name, elems in by_field.items() for i, src, d in sorted(elems)]
+
+
+def _flags(p, v):
+    """The statement putting the status output's flag bits into `flags`, if the law has one."""
+    f = p.law.function(p.robot)
+    for n in p.nodes:
+        if n.op == "output" and p.law.bind_out[f.name_out(n.output[0])][0] == "status":
+            src = n.args[0]
+            return [f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {max(p.ranges[src].frac, 0)}u);"]
+    return []
+
+
+def _element(p, where, name, i):
+    return f"{where}->{name}[{i}]" if p.law.field(name).size else f"{where}->{name}"
+
+
+def _outputs(p, v):
+    """Statements copying the graph's outputs into out, the flags into `flags` (v(j): node j's value)."""
+    return [f"{_element(p, 'out', name, i)} = {arith.cvt_expr(v(src), d)};"
+            for name, i, src, d in _copies(p, "out")] + _flags(p, v)
+
+
+def _next_proven(p):
+    fracs = p.formats()
+    for name, _, src, _ in _copies(p, "next"):
         assert max(abs(p.ranges[src].lo), abs(p.ranges[src].hi)) * 2.0 ** fracs[name] < 2 ** 31 - 1, name
-        elem = f"s->{name}[{n.output[1]}]" if p.law.field(name).size else f"s->{name}"
-        lines.append(f"        {elem} = {arith.cvt_expr(v(src), fracs[name] - p.ranges[src].frac)};")
+
+
+def _write_next(p, v):
+    """The next state, written straight into s after the status word (element by element: a copy loop would
+    become a memcpy call); the interval bound proves each conversion cannot saturate."""
+    _next_proven(p)
+    return [f"        {_element(p, 's', name, i)} = {arith.cvt_expr(v(src), d)};" for name, i, src, d in _copies(p, "next")]
+
+
+def _table_item(p, j):
+    """What the table step reads node j as: its C name, or a constant's integer (a literal of the pool)."""
+    n = p.nodes[j]
+    return arith.const_int(n.value, p.ranges[j].frac) if n.op == "const" else f"v{j}"
+
+
+def _copy_table(p, t):
+    """The operand byte and conversion code of every output element, then of every next-state element: the table
+    step copies them out in loops (copy_out)."""
+    out = []
+    for kind in ("out", "next"):
+        for _, _, src, d in _copies(p, kind):
+            out += [t.operand(_table_item(p, src)), table.conversion_code(d)]
+    return out
+
+
+def _copy_loops(p, kind, indent, at=0):
+    """Loops (one per field) copying the table step's results of kind out through copy_out, from copy index at."""
+    where = "out" if kind == "out" else "s"
+    lines, fields = [], {}
+    for name, i, _, _ in _copies(p, kind):
+        fields.setdefault(name, []).append(i)
+    for name, idx in fields.items():
+        if not p.law.field(name).size:
+            lines.append(f"{indent}{_element(p, where, name, 0)} = copy_out(r, {at}u, &sat);")
+        elif idx == list(range(len(idx))):
+            lines.append(f"{indent}for (i = 0; i < {len(idx)}; ++i) {where}->{name}[i] = copy_out(r, {at}u + (unsigned)i, &sat);")
+        else:
+            lines += [f"{indent}{_element(p, where, name, j)} = copy_out(r, {at + k}u, &sat);" for k, j in enumerate(idx)]
+        at += len(idx)
     return lines
 
 
-def _locals(p):
+def _local_arrays(p):
+    """(name, length) of the clamped copies of the inputs and state the step keeps (x_<field>)."""
     used = _used(p)
-    xs = ", ".join(f"x_{fl.name}[{fl.length}]" for fl in p.law.inputs + p.law.state
-                   if fl.name in used or fl.kind == "sign")
+    return [(f"x_{fl.name}", fl.length) for fl in p.law.inputs + p.law.state if fl.name in used or fl.kind == "sign"]
+
+
+def _locals(p, t):
+    """The step's locals; with a table t, the clamped copies are the first slots of its register file."""
+    arrays = ["    int32_t " + ", ".join(f"{name}[{n}]" for name, n in _local_arrays(p)) + ";"]
+    if t is not None:
+        at, views = 0, []
+        for name, n in _local_arrays(p):
+            views.append(f"*const {name} = r + {at}")
+            at += n
+        arrays = _alternatives([f"    int32_t r[{t.nreg}];", "    int32_t " + ", ".join(views) + ";"], arrays)
     flags = "flags, " if ("status",) in p.law.bind_out.values() else ""
-    return ["    uint32_t sat = 0u, ood = 0u, status;", f"    int32_t {xs};", f"    int32_t {flags}i;"]
+    return ["    uint32_t sat = 0u, ood = 0u, status;"] + arrays + [f"    int32_t {flags}i;"]
 
 
-def _step(p):
+def _alternatives(table_lines, straight_lines):
+    return ["#if RMC_FX_TABLE_STEP"] + table_lines + ["#else"] + straight_lines + ["#endif"]
+
+
+def _live_out(p):
+    """What the outputs and the next state read: C names of node values, constants' integers."""
+    return [_table_item(p, n.args[0]) for n in p.nodes if n.op == "output"]
+
+
+def step_table(p):
+    """The node statements as a codegen.table.Table, or None where they cannot be encoded (straight-line C serves
+    every build then)."""
+    inputs, at = {}, 0
+    for name, n in _local_arrays(p):
+        for i in range(n):
+            inputs[f"{name}[{i}]"] = at + i
+        at += n
+    return table.build(list(node_statements(p)), inputs, _live_out(p))
+
+
+def _copier(p, t):
+    """copy_out(r, k): the table step's k-th copied value (the outputs, then the next state), converted."""
+    pairs = _copy_table(p, t)
+    return [f"static const uint8_t COPY_FROM[{len(pairs)}] = {{"] + table.hex_rows(pairs) + ["};",
+            "RMC_FX_SHARED int32_t copy_out(const int32_t *r, unsigned k, uint32_t *sat)",
+            "{", "    return table_conv(table_value(r, COPY_FROM[2u * k]), COPY_FROM[2u * k + 1u], sat);", "}", ""]
+
+
+def _table_namer(p, t):
+    fr = [r.frac for r in p.ranges]
+
+    def v(j):
+        n = p.nodes[j]
+        return arith.lit(arith.const_int(n.value, fr[j])) if n.op == "const" else f"r[{t.operand(f'v{j}')}]"
+    return v
+
+
+def _step(p, t):
     pre = prefix(p.law, FX)
     law = p.law
+    straight = _namer(p.nodes, [r.frac for r in p.ranges])
     cmd, others = law.limited[0], law.limited[1:]
-    safe = ["            " + s for s in _safe_command(p)] + _reset(p, "            ")
-    L = [f"uint32_t {pre}_step(const {pre}_input *in, {pre}_state *s, {pre}_output *out)", "{"] + _locals(p)
+    L = [f"uint32_t {pre}_step(const {pre}_input *in, {pre}_state *s, {pre}_output *out)", "{"] + _locals(p, t)
     L.append("    if (!in || !s || !out) return RMC_STATUS_BAD_STATE;  /* writes nothing */")
     L += ["#ifdef RMC_FX_INSTRUMENT", "    sat_seen = 0u;", "#endif"]
     L += ["    " + s for s in _clamps(p)]
-    L += [f"    if ({_bad_state(p)}) {{", "        {"] + ["    " + s for s in safe] + [
-          "        }", "        return RMC_STATUS_BAD_STATE | (ood ? RMC_STATUS_OUT_OF_DOMAIN : 0u);", "    }", "    {"]
-    L += ["        " + s for s in node_statements(p)]
-    L.append("        /* outputs */")
-    L += ["        " + s for s in _outputs(p)]
+    L += [f"    if ({_bad_state(p)}) {{", "        status = RMC_STATUS_BAD_STATE | (ood ? RMC_STATUS_OUT_OF_DOMAIN : 0u);",
+          "        goto safe;", "    }", "    {"]
+    nodes = ["        " + s for s in node_statements(p)] + ["        /* outputs */"] + [
+        "        " + s for s in _outputs(p, straight)]
+    if t is not None:
+        nodes = _alternatives(["        sat += run_nodes(r);", "        /* outputs */"] + _copy_loops(p, "out", "        ") + [
+            "        " + s for s in _flags(p, _table_namer(p, t))], nodes)
+    L += nodes
     has_flags = ("status",) in law.bind_out.values()
     L += [f"        status = {'(uint32_t)flags & 0x07u' if has_flags else '0u'};",
           "        if (sat) status |= RMC_STATUS_SATURATED;",
           "        if (ood) status = RMC_STATUS_OUT_OF_DOMAIN;  /* refused: the flags of the clamped inputs do not apply */",
-          f"        if (status & 0x{contract.SAFE_BITS:03x}u) {{  /* the bits that call for the safe command */"]
-    # the computed values are discarded: their saturation is no news (an unreachable target's 0/0 derivative)
-    L += safe + ["            return status & ~RMC_STATUS_SATURATED;", "        }"]
+          f"        if (status & 0x{contract.SAFE_BITS:03x}u) {{  /* the bits that call for the safe command */",
+          # the computed values are discarded: their saturation is no news (an unreachable target's 0/0 derivative)
+          "            status &= ~RMC_STATUS_SATURATED;", "            goto safe;", "        }"]
     assert len(others) == 1, "rmc_fx_limit scales one array with the command"
     n, lim = law.field(cmd).length, f"{cmd.upper()}_LIMIT"
     L += [f"        for (i = 0; i < {n} && out->{cmd}[i] <= {lim}[i] && out->{cmd}[i] >= -{lim}[i]; ++i) {{",
@@ -295,7 +387,12 @@ def _step(p):
           f"        if (i < {n} && rmc_fx_limit(out->{cmd}, {lim}, {n}u, out->{others[0]}, "
           f"{law.field(others[0]).length}u)) {{  /* over a limit: the rare path */",
           "            status |= RMC_STATUS_LIMITED;", "        }"]
-    L += _write_next(p) + ["        return status;", "    }", "}", ""]
+    writes = _write_next(p, straight)
+    if t is not None:
+        _next_proven(p)
+        writes = _alternatives(_copy_loops(p, "next", "        ", len(_copies(p, "out"))), writes)
+    L += writes + ["        return status;", "    }", "safe:  /* the safe command, and the state it resets */"]
+    L += ["    " + s for s in _safe_command(p)] + _reset(p, "    ") + ["    return status;", "}", ""]
     return L
 
 
@@ -308,7 +405,9 @@ def source_text(p):
          f"#if RMC_FX_RUNTIME_VERSION != {P}_RUNTIME_VERSION",
          f'#error "rmc_fx_runtime.h is not the runtime {pre}.c was generated with (regenerate both with rmc codegen)"',
          "#endif", ""]
-    L += _instrumentation(p) + _domain_arrays(p) + _init(p) + _step(p)
+    t = step_table(p)
+    run = [] if t is None else _alternatives(table.interpreter(t) + _copier(p, t), [])
+    L += _instrumentation(p) + _domain_arrays(p) + run + _init(p) + _step(p, t)
     return "\n".join(L)
 
 

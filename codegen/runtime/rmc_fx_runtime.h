@@ -502,6 +502,17 @@ RMC_FX_SHARED int32_t rmc_fx_clamp(int32_t a, int32_t lo, int32_t hi, uint32_t *
     return a;
 }
 
+/* size builds run a generated step's node statements from a byte table (the same runtime calls on the same values:
+ * the same integers); speed builds, and instrumented ones, run them as straight-line code. -DRMC_FX_TABLE_STEP=0
+ * or =1 chooses either way. */
+#ifndef RMC_FX_TABLE_STEP
+#if defined(__OPTIMIZE_SIZE__) && !defined(RMC_FX_INSTRUMENT)
+#define RMC_FX_TABLE_STEP 1
+#else
+#define RMC_FX_TABLE_STEP 0
+#endif
+#endif
+
 /* before a loop over a field's elements: unrolled in speed builds (the bounds become constants), kept at -Os */
 #if defined(__GNUC__) && !defined(__clang__) && !defined(__OPTIMIZE_SIZE__)
 #define RMC_FX_UNROLLED _Pragma("GCC unroll 16")
