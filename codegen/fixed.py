@@ -239,8 +239,10 @@ def _flags(p, v):
     f = p.law.function(p.robot)
     for n in p.nodes:
         if n.op == "output" and p.law.bind_out[f.name_out(n.output[0])][0] == "status":
-            src = n.args[0]
-            return [f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {max(p.ranges[src].frac, 0)}u);"]
+            src, f = n.args[0], max(p.ranges[n.args[0]].frac, 0)
+            if f <= 31:  # rounded as rmc_fx_rshr64 rounds (halves up), in 32 bits
+                return [f"flags = {arith.cvt_expr(v(src), -f)};"]
+            return [f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {f}u);"]
     return []
 
 
@@ -382,11 +384,12 @@ def _step(p, t):
           "            status &= ~RMC_STATUS_SATURATED;", "            goto safe;", "        }"]
     assert len(others) == 1, "rmc_fx_limit scales one array with the command"
     n, lim = law.field(cmd).length, f"{cmd.upper()}_LIMIT"
-    L += [f"        for (i = 0; i < {n} && out->{cmd}[i] <= {lim}[i] && out->{cmd}[i] >= -{lim}[i]; ++i) {{",
-          "        }",
-          f"        if (i < {n} && rmc_fx_limit(out->{cmd}, {lim}, {n}u, out->{others[0]}, "
-          f"{law.field(others[0]).length}u)) {{  /* over a limit: the rare path */",
-          "            status |= RMC_STATUS_LIMITED;", "        }"]
+    limit = f"rmc_fx_limit(out->{cmd}, {lim}, {n}u, out->{others[0]}, {law.field(others[0]).length}u)"
+    within = [f"        for (i = 0; i < {n} && out->{cmd}[i] <= {lim}[i] && out->{cmd}[i] >= -{lim}[i]; ++i) {{",
+              "        }", f"        if (i < {n} && {limit}) {{  /* over a limit: the rare path */"]
+    if t is not None:  # rmc_fx_limit checks the limits itself
+        within = _alternatives([f"        if ({limit}) {{"], within)
+    L += within + ["            status |= RMC_STATUS_LIMITED;", "        }"]
     writes = _write_next(p, straight)
     if t is not None:
         _next_proven(p)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import re
 
 CVT_ZERO = 96
-PARAM_ZERO = 128   # a parameter byte holds the value plus this
+PARAM_ZERO = 128   # a parameter byte holds the value plus this, where some parameter of the law is negative
 MAX_OPCODES = 64
 
 
@@ -271,7 +271,7 @@ class Encoder:
             raise Unencodable(f"{e.value}: more than two operands")
         if result_conversion:
             params.append(result_conversion)
-        self.code.append(Instr(("call", e.value, kinds, bool(result_conversion)), dst, operands, params))
+        self.code.append(Instr(("call", e.value, kinds, bool(result_conversion), None), dst, operands, params))
 
     def compare(self, dst, e):
         if e.kind == "rel":
@@ -296,7 +296,10 @@ class Encoder:
             t = self.fresh()
             self.compare(t, c)
             a, b, sym = t, ("lit", 0), "!="
-        self.code.append(Instr(("sel", sym), dst, [(a, 0), (b, 0), self.operand(x), self.operand(y)], []))
+        if sym == "!=" and b == ("lit", 0) and str(y) == "0":  # a flag's selection: x or zero
+            self.code.append(Instr(("selnz",), dst, [self.operand(x), (a, 0)], []))
+            return
+        self.code.append(Instr(("sel", sym), dst, [self.operand(x), self.operand(y), (a, 0), (b, 0)], []))
 
     def sincos(self, name, e):
         """A sin/cos call (packed in a uint64_t, or through two pointers): two values, name_s/sin and name_c/cos."""
@@ -464,6 +467,7 @@ class Table:
     code: bytes
     count: int          # instructions
     slot: dict          # value id -> slot
+    param_zero: int     # a parameter byte holds the value plus this
     names: dict = None  # C name -> value id
 
     def operand(self, item):
@@ -482,19 +486,37 @@ def conversion_code(d):
     return CVT_ZERO + d
 
 
-def _byte(x):
-    if not 0 <= x + PARAM_ZERO <= 255:
+def _byte(x, zero):
+    if not 0 <= x + zero <= 255:
         raise Unencodable(f"parameter {x} is out of a byte's range")
-    return x + PARAM_ZERO
+    return x + zero
 
 
 def _mask(ins, ops):
     return tuple(bool(c) for _, c in ops)
 
 
+def fold(code):
+    """A call's parameters that FOLD_MIN or more instructions share made part of a form of its own (the
+    interpreter's case holds them as constants; the instructions carry none)."""
+    counts = {}
+    for ins in code:
+        if ins.shape[0] == "call" and ins.params:
+            key = (ins.shape, tuple(ins.params))
+            counts[key] = counts.get(key, 0) + 1
+    folded = {key for key, n in counts.items() if n >= FOLD_MIN}
+    out = []
+    for ins in code:
+        if (ins.shape, tuple(ins.params)) in folded:
+            ins = Instr(ins.shape[:4] + (tuple(ins.params),), ins.dst, ins.operands, [])
+        out.append(ins)
+    return out
+
+
 def assemble(code, fixed, live_out):
     literals = {v for v in live_out if isinstance(v, tuple) and v[0] == "lit"}
     live_out = [v for v in live_out if v not in literals]
+    code = fold(code)
     chained = chain(code, set(live_out))
     slot, nreg = allocate(code, chained, fixed, live_out)
     opcodes = sorted({(ins.shape, _mask(ins, ops)) for ins, (ops, _, _) in zip(code, chained)}, key=repr)
@@ -505,6 +527,7 @@ def assemble(code, fixed, live_out):
     if nreg + len(pool) > ACC:
         raise Unencodable(f"{nreg} slots and {len(pool)} literals")
     index = {o: i for i, o in enumerate(opcodes)}
+    zero = PARAM_ZERO if any(p < 0 for ins in code for p in ins.params) else 0
     out = bytearray()
     for ins, (ops, implicit, store) in zip(code, chained):
         out.append(index[(ins.shape, _mask(ins, ops))] | implicit << 6 | store << 7)
@@ -515,54 +538,62 @@ def assemble(code, fixed, live_out):
                 out.append(ACC if v == ACC else nreg + pool.index(v[1]) if v[0] == "lit" else slot[v])
             if c:
                 out.append(c)
-        out += bytes(_byte(p) for p in ins.params)
-    return Table(opcodes, pool, nreg, bytes(out), len(code), slot)
+        out += bytes(_byte(p, zero) for p in ins.params)
+    return Table(opcodes, pool, nreg, bytes(out), len(code), slot, zero)
 
 
 # ---------------------------------------------------------------------------------------------------------------
 # the interpreter's C
 
-LAZY = "sel"   # the form whose conversions apply to the chosen operand only
+LAZY = ("sel", "selnz")   # the forms whose conversions apply to the chosen operand only
+FOLD_MIN = 10             # a call's most common parameters, in at least this many instructions, get a form
 
 
 def _case(shape):
-    """The C of one form: x from a[] (converted operands; a selection's raw, with their codes c[])."""
+    """The C of one form: acc from a[] (converted operands; a selection's chosen ones raw, with their codes
+    c[]); ins is the instruction, pc at its parameters."""
     form = shape[0]
     if form == "mov":
-        return ["x = a[0];"]
+        return ["acc = a[0];"]
     if form == "cmp":
-        return [f"x = (int32_t)(a[0] {shape[1]} a[1]);"]
+        return [f"acc = (int32_t)(a[0] {shape[1]} a[1]);"]
     if form == "logic":
-        return [f"x = (int32_t)(a[0] != 0 {shape[1]} a[1] != 0);"]
-    if form == LAZY:
-        return [f"x = a[0] {shape[1]} a[1] ? table_conv(a[2], c[2], &sat) : table_conv(a[3], c[3], &sat);"]
+        return [f"acc = (int32_t)(a[0] != 0 {shape[1]} a[1] != 0);"]
+    if form == "sel":
+        return [f"acc = a[2] {shape[1]} a[3] ? table_conv(a[0], c[0], &sat) : table_conv(a[1], c[1], &sat);"]
+    if form == "selnz":
+        return ["acc = a[1] != 0 ? table_conv(a[0], c[0], &sat) : 0;"]
     if form == "sincos":
         bam = "rmc_fx_bam(a[0], table_param(pc[0]))"
         if shape[2] == "packed":
-            return ["{", f"    const uint64_t sc = {shape[1]}({bam});", "    x = rmc_fx_sin_of(sc);",
-                    "    dst[1] = rmc_fx_cos_of(sc);", "}"]
-        return [f"{shape[1]}({bam}, &x, &dst[1]);"]
-    _, name, kinds, res = shape
+            return ["{", f"    const uint64_t sc = {shape[1]}({bam});", "    acc = rmc_fx_sin_of(sc);",
+                    "    r[ins[1] + 1u] = rmc_fx_cos_of(sc);", "}"]
+        return [f"{shape[1]}({bam}, &acc, &r[ins[1] + 1u]);"]
+    _, name, kinds, res, fixed = shape
+
+    def param(p):
+        return f"table_param(pc[{p}])" if fixed is None else str(fixed[p])
     args, o, p = [], 0, 0
     for kind in kinds:
         if kind == "o":
             args.append(f"a[{o}]")
             o += 1
         elif kind == "p":
-            args.append(f"table_param(pc[{p}])")
+            args.append(param(p))
             p += 1
         else:
             args.append("&sat")
-    body = [f"x = {name}({', '.join(args)});"]
+    body = [f"acc = {name}({', '.join(args)});"]
     if res:
-        body.append(f"x = table_conv(x, (unsigned)table_param(pc[{p}]), &sat);")
+        body.append(f"acc = table_conv(acc, {param(p)}u, &sat);" if fixed else
+                    f"acc = table_conv(acc, (unsigned){param(p)}, &sat);")
     return body
 
 
 def _nparams(shape):
     if shape[0] == "sincos":
         return 1
-    if shape[0] == "call":
+    if shape[0] == "call" and shape[4] is None:
         return shape[2].count("p") + (1 if shape[3] else 0)
     return 0
 
@@ -570,18 +601,18 @@ def _nparams(shape):
 def _arity(shape):
     if shape[0] == "call":
         return shape[2].count("o")
-    return {"mov": 1, "sincos": 1, LAZY: 4}.get(shape[0], 2)
+    return {"mov": 1, "sincos": 1, "sel": 4}.get(shape[0], 2)
 
 
 def _info(opcode):
-    """The opcode's decoding byte: operand count (bits 0-2), conversion flags of its convertible operands (bits
-    3-4: operands 0 and 1, a selection's 2 and 3), lazy (bit 5), parameter bytes (bits 6-7)."""
+    """The opcode's decoding byte: operand count (bits 0-2), conversion flags of operands 0 and 1 (bits 3-4; a
+    selection's chosen operands come first), lazy (bit 5), parameter bytes (bits 6-7)."""
     shape, mask = opcode
-    conv = mask[2:] if shape[0] == LAZY else mask
-    assert shape[0] != LAZY or not any(mask[:2]), "a selection compares unconverted operands"
-    bits = sum(1 << (3 + i) for i, m in enumerate(conv) if m)
+    lazy = shape[0] in LAZY
+    assert not any(mask[2:]), "only operands 0 and 1 are converted"
+    bits = sum(1 << (3 + i) for i, m in enumerate(mask) if m)
     assert _nparams(shape) < 4
-    return _arity(shape) | bits | (shape[0] == LAZY) << 5 | _nparams(shape) << 6
+    return _arity(shape) | bits | lazy << 5 | _nparams(shape) << 6
 
 
 def hex_rows(data, per_row=16):
@@ -601,9 +632,10 @@ def _tables(t):
 
 
 def _helpers(t):
-    return ["", f"static int table_param(uint8_t b) {{ return (int)b - {PARAM_ZERO}; }}", "",
+    param = "(int)b" if t.param_zero == 0 else f"(int)b - {t.param_zero}"
+    return ["", f"static int table_param(uint8_t b) {{ return {param}; }}", "",
             "/* operand byte b: a slot of the register file, or a literal of the pool */",
-            "static int32_t table_value(const int32_t *r, unsigned b)",
+            "RMC_FX_SHARED int32_t table_value(const int32_t *r, unsigned b)",
             f"{{ return b < {t.nreg}u ? r[b] : NODE_POOL[b - {t.nreg}u]; }}", "",
             f"/* conversion code c: none (0), rmc_fx_shl by c (c < 64), rmc_fx_cvt by c - {CVT_ZERO} */",
             "RMC_FX_SHARED int32_t table_conv(int32_t x, unsigned c, uint32_t *sat)", "{",
@@ -613,18 +645,17 @@ def _helpers(t):
 
 def _decoder(t):
     return ["static uint32_t run_nodes(int32_t *r)", "{",
-            "    const uint8_t *pc = NODE_CODE;", "    uint32_t sat = 0u, k;", "    int32_t acc = 0;",
-            f"    for (k = 0u; k < {t.count}u; ++k) {{",
-            "        const unsigned head = pc[0], form = NODE_FORM[head & 63u], n = form & 7u;",
-            "        const unsigned lazy = form >> 5 & 1u, first = lazy ? 2u : 0u;",
-            "        int32_t a[4], x = 0, *const dst = r + (head >> 7 ? pc[1] : 0u);", "        unsigned c[4], i;",
-            "        pc += 1u + (head >> 7);", "        for (i = 0u; i < n; ++i) {",
-            "            const unsigned b = i == 0u && (head >> 6 & 1u) ? " f"{ACC}u : *pc++;",
+            "    const uint8_t *pc = NODE_CODE;", "    uint32_t sat = 0u;", "    int32_t acc = 0;",
+            "    while (pc < NODE_CODE + sizeof NODE_CODE) {",
+            "        const uint8_t *const ins = pc;",
+            "        const unsigned form = NODE_FORM[ins[0] & 63u];",
+            "        int32_t a[4];", "        unsigned c[2] = {0u, 0u}, i;",
+            "        pc += 1u + (ins[0] >> 7);", "        for (i = 0u; i < (form & 7u); ++i) {",
+            f"            const unsigned b = i == 0u && (ins[0] & 64u) ? {ACC}u : *pc++;",
             f"            a[i] = b == {ACC}u ? acc : table_value(r, b);",
-            "            c[i] = 0u;",
-            "            if (i >= first && (form >> (3u + i - first) & 1u)) {", "                c[i] = *pc++;",
-            "                if (!lazy) a[i] = table_conv(a[i], c[i], &sat);", "            }", "        }",
-            "        switch (head & 63u) {"]
+            "            if (i < 2u && (form >> (3u + i) & 1u)) {", "                c[i] = *pc++;",
+            "                if (!(form & 32u)) a[i] = table_conv(a[i], c[i], &sat);", "            }", "        }",
+            "        switch (ins[0] & 63u) {"]
 
 
 def interpreter(t):
@@ -634,7 +665,7 @@ def interpreter(t):
         lines.append(f"        case {op}u:  /* {_describe(shape)}{' (converted operands)' if any(mask) else ''} */")
         lines += ["            " + s for s in _case(shape)] + ["            break;"]
     lines += ["        default:", "            break;", "        }",
-              "        pc += NODE_FORM[head & 63u] >> 6;", "        acc = x;", "        if (head >> 7) *dst = x;", "    }",
+              "        pc += form >> 6;", "        if (ins[0] >> 7) r[ins[1]] = acc;", "    }",
               "    return sat;", "}", ""]
     return lines
 
@@ -645,7 +676,8 @@ def _literal(v):
 
 def _describe(shape):
     if shape[0] == "call":
-        return shape[1] + (" then converted" if shape[3] else "")
+        return shape[1] + (" then converted" if shape[3] else "") + (
+            f" at {', '.join(map(str, shape[4]))}" if shape[4] else "")
     return " ".join(str(s) for s in shape)
 
 

@@ -6,10 +6,16 @@ static uint32_t magnitude32(int32_t a)
     return a < 0 ? (uint32_t)(-(a + 1)) + 1u : (uint32_t)a;
 }
 
+/* the exact product (one copy in size builds) */
+RMC_FX_SHARED uint64_t product(uint32_t a, uint32_t b)
+{
+    return rmc_fx_umul64(a, b);
+}
+
 /* x s / 2^31 truncated toward zero, s < 2^31 */
 static int32_t scale_toward_zero(int32_t x, uint32_t s)
 {
-    uint32_t m = (uint32_t)(rmc_fx_umul64(magnitude32(x), s) >> 31);  /* < |x|: fits */
+    uint32_t m = (uint32_t)(product(magnitude32(x), s) >> 31);  /* < |x|: fits */
     return x < 0 ? -(int32_t)m : (int32_t)m;
 }
 
@@ -25,8 +31,7 @@ int rmc_fx_limit(int32_t *cmd, const int32_t *lim, uint32_t n, int32_t *with, ui
     }
     if (i == n) return 0;  /* within every limit: the common case, 32-bit compares only */
     for (i = 1u; i < n; ++i) {
-        if (rmc_fx_umul64(magnitude32(cmd[i]), (uint32_t)lim[best]) >
-            rmc_fx_umul64(magnitude32(cmd[best]), (uint32_t)lim[i])) {
+        if (product(magnitude32(cmd[i]), (uint32_t)lim[best]) > product(magnitude32(cmd[best]), (uint32_t)lim[i])) {
             best = i;
         }
     }

@@ -180,7 +180,8 @@ RMC_FX_INLINE int32_t rmc_fx_round_sat(uint64_t u, unsigned s, uint32_t *sat)
             :                                                                                                 \
             : "cc")
 
-RMC_FX_LEAF uint64_t rmc_fx_mul_bits_v6m(int32_t a, int32_t b)
+/* one copy per file in size builds (RMC_FX_SHARED): each of its callers then costs a call instead of 18 instructions */
+RMC_FX_SHARED uint64_t rmc_fx_mul_bits_v6m(int32_t a, int32_t b)
 {
     uint32_t lo, hi, t1, t2;
     RMC_FX_V6M_PRODUCT("asrs");
@@ -530,10 +531,13 @@ RMC_FX_INLINE uint32_t rmc_fx_bam(int32_t a, int f)
     return (uint32_t)(p << (unsigned)(-n));
 }
 
-/* round(pi 2^f) for 0 <= f <= 29, and round(2 pi 2^f) for f <= 28, from pi in Q61 */
-#define RMC_FX_PI_Q61 UINT64_C(7244019458077122842)
-RMC_FX_INLINE int32_t rmc_fx_pi(int f) { return (int32_t)((RMC_FX_PI_Q61 + (UINT64_C(1) << (60 - f))) >> (61 - f)); }
-RMC_FX_INLINE int32_t rmc_fx_two_pi(int f) { return (int32_t)((RMC_FX_PI_Q61 + (UINT64_C(1) << (59 - f))) >> (60 - f)); }
+/* round(pi 2^f) and round(2 pi 2^f) for 0 <= f <= 28, rounded from pi in Q61 (7244019458077122842) in 32 bits: its
+ * top words floor(pi 2^29) and floor(2 pi 2^29) give the same floors, as the rounding bias 2^(60-f) and 2^(59-f) are
+ * whole multiples of 2^32 there */
+#define RMC_FX_PI_Q29_FLOOR 1686629713u
+#define RMC_FX_TWO_PI_Q29_FLOOR 3373259426u
+RMC_FX_INLINE int32_t rmc_fx_pi(int f) { return (int32_t)((RMC_FX_PI_Q29_FLOOR + (1u << (28 - f))) >> (29 - f)); }
+RMC_FX_INLINE int32_t rmc_fx_two_pi(int f) { return (int32_t)((RMC_FX_TWO_PI_Q29_FLOOR + (1u << (28 - f))) >> (29 - f)); }
 
 /* an angle at fa fraction bits (fa in 24..28, so |a| < 2^31 is at most 21 turns) wrapped to (-pi, pi] by
  * whole turns of the rounded 2 pi, then put at fo bits: the model's a - 2 pi ceil((a - pi) / 2 pi) without its
