@@ -51,6 +51,12 @@ def version():
     return int(h.hexdigest()[:8], 16)
 
 
+@lru_cache(maxsize=None)
+def int32_functions():
+    """Names of the runtime functions that return int32_t (as rmc_fx_runtime.h defines or declares them)."""
+    return frozenset(re.findall(r"^(?:RMC_FX_\w+ )?int32_t\s+(rmc_fx_\w+)\(", _texts()[HEADER], re.M))
+
+
 def version_literal():
     return f"0x{version():08x}u"
 

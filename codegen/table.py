@@ -17,6 +17,8 @@ only, as the C they come from does.
 from dataclasses import dataclass
 import re
 
+from . import runtime
+
 CVT_ZERO = 96
 PARAM_ZERO = 128   # a parameter byte holds the value plus this, where some parameter of the law is negative
 MAX_OPCODES = 64
@@ -257,6 +259,8 @@ class Encoder:
             raise Unencodable(f"cannot encode {e}")
 
     def call(self, dst, e, result_conversion):
+        if e.value not in runtime.int32_functions():
+            raise Unencodable(f"{e.value} does not return int32_t")
         kinds, operands, params = "", [], []
         for a in e.args:
             if a.kind == "addr" and a.value == "&sat":
@@ -468,7 +472,16 @@ class Table:
     count: int          # instructions
     slot: dict          # value id -> slot
     param_zero: int     # a parameter byte holds the value plus this
+    forms: list = None  # each instruction's shape, in order
     names: dict = None  # C name -> value id
+
+    def calls(self):
+        """{runtime function: the instructions calling it}."""
+        out = {}
+        for shape in self.forms:
+            if shape[0] == "call":
+                out[shape[1]] = out.get(shape[1], 0) + 1
+        return out
 
     def operand(self, item):
         """The operand byte of a C name's value, or of an integer (a literal of the pool)."""
@@ -539,14 +552,14 @@ def assemble(code, fixed, live_out):
             if c:
                 out.append(c)
         out += bytes(_byte(p, zero) for p in ins.params)
-    return Table(opcodes, pool, nreg, bytes(out), len(code), slot, zero)
+    return Table(opcodes, pool, nreg, bytes(out), len(code), slot, zero, [ins.shape for ins in code])
 
 
 # ---------------------------------------------------------------------------------------------------------------
 # the interpreter's C
 
 LAZY = ("sel", "selnz")   # the forms whose conversions apply to the chosen operand only
-FOLD_MIN = 10             # a call's most common parameters, in at least this many instructions, get a form
+FOLD_MIN = 12             # a call's most common parameters, in at least this many instructions, get a form
 
 
 def _case(shape):

@@ -185,13 +185,18 @@ def test_clamp_against_one_at_q31_does_not_saturate():
 
 
 def test_generated_step_does_what_the_plan_says():
-    """The tiers the budget chose are the ones the C calls."""
+    """The tiers the budget chose are the ones the C calls: the straight-line statements and the size builds'
+    table alike."""
     p = fixed.plan("resolved_fd", JR2)
-    src = controller.generate("resolved_fd", "fx", JR2).files["rmc_resolved_fd_fx.c"]
+    src = "\n".join(fixed.node_statements(p))
     counts = {t: sum(1 for o in p.chosen if o is not None and o.tier == t) for t in ("mul3", "mul3s", "mul64")}
     assert counts["mul3s"] > 0
     assert src.count("rmc_fx_mul3(") == counts["mul3"] + counts["mul3s"]
     assert src.count("rmc_fx_mul(") + src.count("rmc_fx_mul_fit(") == counts["mul64"]
+    t = fixed.step_table(p)
+    ops = [shape[1] for shape, _ in t.opcodes if shape[0] == "call"]
+    assert sum(n for name, n in t.calls().items() if name == "rmc_fx_mul3") == counts["mul3"] + counts["mul3s"]
+    assert t.calls()["rmc_fx_mul"] + t.calls()["rmc_fx_mul_fit"] == counts["mul64"] and "rmc_fx_mul3" in ops
 
 
 def test_cli_budget_reaches_the_generator(tmp_path):
