@@ -266,7 +266,7 @@ class Encoder:
             if a.kind == "addr" and a.value == "&sat":
                 kinds += "s"
             elif a.kind == "num":
-                kinds += "p"
+                kinds += "u" if a.value[1] else "p"  # an unsigned parameter, or an int one
                 params.append(a.value[0])
             else:
                 kinds += "o"
@@ -584,22 +584,23 @@ def _case(shape):
         return [f"{shape[1]}({bam}, &acc, &r[ins[1] + 1u]);"]
     _, name, kinds, res, fixed = shape
 
-    def param(p):
-        return f"table_param(pc[{p}])" if fixed is None else str(fixed[p])
+    def param(p, unsigned=False):
+        if fixed is not None:
+            return f"{fixed[p]}{'u' if unsigned else ''}"
+        return f"(unsigned)table_param(pc[{p}])" if unsigned else f"table_param(pc[{p}])"
     args, o, p = [], 0, 0
     for kind in kinds:
         if kind == "o":
             args.append(f"a[{o}]")
             o += 1
-        elif kind == "p":
-            args.append(param(p))
+        elif kind in "pu":
+            args.append(param(p, kind == "u"))
             p += 1
         else:
             args.append("&sat")
     body = [f"acc = {name}({', '.join(args)});"]
     if res:
-        body.append(f"acc = table_conv(acc, {param(p)}u, &sat);" if fixed else
-                    f"acc = table_conv(acc, (unsigned){param(p)}, &sat);")
+        body.append(f"acc = table_conv(acc, {param(p, True)}, &sat);")
     return body
 
 
@@ -607,7 +608,7 @@ def _nparams(shape):
     if shape[0] == "sincos":
         return 1
     if shape[0] == "call" and shape[4] is None:
-        return shape[2].count("p") + (1 if shape[3] else 0)
+        return sum(kind in "pu" for kind in shape[2]) + (1 if shape[3] else 0)
     return 0
 
 

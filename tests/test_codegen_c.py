@@ -35,10 +35,11 @@ def symbols(nm, obj, *opts):
     return [line.split()[-1] for line in r.stdout.splitlines() if line.strip()]
 
 
-@pytest.mark.parametrize("law,v", ALL)
-def test_strict_host_build_and_only_prefixed_exports(tmp_path, law, v):
+@pytest.mark.parametrize("law,v,opt", [(law, v, "-O2") for law, v in ALL] + [(law, v, "-Os") for law, v in ALL if v == "fx"])
+def test_strict_host_build_and_only_prefixed_exports(tmp_path, law, v, opt):
+    """-Os: the fixed-point step runs from its table (RMC_FX_TABLE_STEP), under the same strict flags."""
     ctrl = controller.generate(law, v, JR2)
-    objs = ctools.objects(ctrl, tmp_path, flags_of(v) + ["-O2"])
+    objs = ctools.objects(ctrl, tmp_path, flags_of(v) + [opt], tag=opt)
     name = ctrl.prefix
     exported = sorted(s for o in objs for s in symbols("nm", o, "-g", "--defined-only"))
     own = [s for s in exported if s.startswith(name + "_")]
