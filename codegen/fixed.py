@@ -331,14 +331,17 @@ def _live_out(p):
 
 
 def step_table(p):
-    """The node statements as a codegen.table.Table, or None where they cannot be encoded (straight-line C serves
-    every build then)."""
+    """(the node statements as a codegen.table.Table, None) or, where they cannot be encoded, (None, the reason):
+    straight-line C serves every build then."""
     inputs, at = {}, 0
     for name, n in _local_arrays(p):
         for i in range(n):
             inputs[f"{name}[{i}]"] = at + i
         at += n
-    return table.build(list(node_statements(p)), inputs, _live_out(p))
+    try:
+        return table.build(list(node_statements(p)), inputs, _live_out(p)), None
+    except table.Unencodable as e:
+        return None, str(e)
 
 
 def _copier(p, t):
@@ -408,8 +411,9 @@ def source_text(p):
          f"#if RMC_FX_RUNTIME_VERSION != {P}_RUNTIME_VERSION",
          f'#error "rmc_fx_runtime.h is not the runtime {pre}.c was generated with (regenerate both with rmc codegen)"',
          "#endif", ""]
-    t = step_table(p)
-    run = [] if t is None else _alternatives(table.interpreter(t) + _copier(p, t), [])
+    t, why = step_table(p)
+    run = [f"/* size builds run the straight-line step too: the table cannot hold it ({why}) */", ""] if t is None else \
+        _alternatives(table.interpreter(t) + _copier(p, t), [])
     L += _instrumentation(p) + _domain_arrays(p) + run + _init(p) + _step(p, t)
     return "\n".join(L)
 

@@ -60,6 +60,10 @@ def _building(ctrl):
             + (" (float: also `-Wdouble-promotion`)" if ctrl.variant.name == "f32" else "") +
             f". Only `{p}_init` and `{p}_step`" + (" and the `rmc_fx_*` runtime functions" if ctrl.variant.fixed
                                                       else "") + " have external linkage; no malloc, no static state."]
+    if ctrl.variant.fixed:
+        out += ["", "At `-Os` the step runs its arithmetic from a byte table: smaller, and several times slower, "
+                "with the same integers. `-DRMC_FX_TABLE_STEP=0` keeps the straight-line step at any level, "
+                "`-DRMC_FX_TABLE_STEP=1` takes the table at any level."]
     if not ctrl.variant.fixed:
         out += ["", "Build without `-ffast-math` or `-ffinite-math-only`: they let the compiler drop the step's NaN "
                 "and infinity checks" + ("; and without `-ffp-contract=fast` (GCC's default outside ISO C mode) "

@@ -696,14 +696,12 @@ def _describe(shape):
 
 
 def build(lines, inputs, live_out):
-    """The Table of node statements (C lines of codegen/fixed.py), or None where one cannot be encoded.
-    inputs: {C name of an input element: slot}; live_out: the C names read after the table (outputs, next state)."""
-    try:
-        code, names = encode(statements(lines), {name: ("in", name) for name in inputs})
-        fixed = {("in", name): s for name, s in inputs.items()}
-        t = assemble(schedule(code), fixed, [("lit", n) if isinstance(n, int) else names.get(n, ("in", n)) for n in live_out])
-    except Unencodable:
-        return None
+    """The Table of node statements (C lines of codegen/fixed.py); Unencodable, naming what, where one cannot hold
+    them. inputs: {C name of an input element: slot}; live_out: what is read after the table (the C names of
+    values, integers of literals)."""
+    code, names = encode(statements(lines), {name: ("in", name) for name in inputs})
+    fixed = {("in", name): s for name, s in inputs.items()}
+    t = assemble(schedule(code), fixed, [("lit", n) if isinstance(n, int) else names.get(n, ("in", n)) for n in live_out])
     t.names = names
     return t
 

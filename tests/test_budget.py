@@ -193,7 +193,7 @@ def test_generated_step_does_what_the_plan_says():
     assert counts["mul3s"] > 0
     assert src.count("rmc_fx_mul3(") == counts["mul3"] + counts["mul3s"]
     assert src.count("rmc_fx_mul(") + src.count("rmc_fx_mul_fit(") == counts["mul64"]
-    t = fixed.step_table(p)
+    t, _ = fixed.step_table(p)
     ops = [shape[1] for shape, _ in t.opcodes if shape[0] == "call"]
     assert sum(n for name, n in t.calls().items() if name == "rmc_fx_mul3") == counts["mul3"] + counts["mul3s"]
     assert t.calls()["rmc_fx_mul"] + t.calls()["rmc_fx_mul_fit"] == counts["mul64"] and "rmc_fx_mul3" in ops

@@ -253,8 +253,8 @@ def test_generated_fixed_step_on_target_is_bit_exact_with_the_host_build(cpu, la
 
 @pytest.mark.parametrize("law", ["resolved", "resolved_fd"])
 def test_size_build_of_the_fixed_step_is_bit_exact_with_the_host_build(law, monkeypatch):
-    """At -Os the runtime keeps the kernels' shared parts and the clamp out of line (RMC_FX_SHARED): the same
-    integers as the host build all the same."""
+    """At -Os the step runs from its table (RMC_FX_TABLE_STEP) and the runtime keeps its shared parts out of line
+    (RMC_FX_SHARED): the same integers as the host build all the same."""
     monkeypatch.delenv(build.SOURCES_ENV, raising=False)
     img = build.build("cortex-m0plus", "fixed", law, JR2, "-Os")
     ctrl = EmulatedController("cortex-m0plus", "fixed", law, JR2, image=img)

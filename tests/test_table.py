@@ -67,7 +67,7 @@ def test_every_preset_and_law_runs_from_a_table_in_size_builds():
     for name in PRESETS:
         for law in fixed.fixed_laws():
             p = fixed.plan(law, robots.load(name))
-            t = fixed.step_table(p)
+            t, _ = fixed.step_table(p)
             assert t is not None, (name, law)
             assert t.count < len(p.nodes) and len(t.code) < 4 * t.count, (name, law)
             src = fixed.source_text(p)
@@ -78,7 +78,6 @@ def test_synthetic_statements_give_the_same_integers_and_saturations():
     """Forms the presets do not use today, run straight and from the table under the sanitizers on 200,000
     inputs (edge values among them): every value and every saturation count equal."""
     t = table.build(SYNTHETIC, INPUTS, VALUES)
-    assert t is not None
     shapes = {shape[0] for shape, _ in t.opcodes}
     assert {"logic", "sel", "selnz", "sincos", "cmp", "mov", "call"} <= shapes
     assert ("sincos", "rmc_fx_sincos", "pointers") in {shape for shape, _ in t.opcodes}
@@ -101,7 +100,8 @@ def test_synthetic_statements_give_the_same_integers_and_saturations():
 ])
 def test_what_the_table_cannot_hold_keeps_the_straight_line_step(line):
     lines = ["const int32_t v1 = x_in[1];", "const int32_t v2 = x_in[2];", line]
-    assert table.build(lines, INPUTS, ["v5"]) is None
+    with pytest.raises(table.Unencodable):
+        table.build(lines, INPUTS, ["v5"])
 
 
 def test_reading_renders_the_same_text():
@@ -110,3 +110,18 @@ def test_reading_renders_the_same_text():
         assert str(table.read(text)) == text
     with pytest.raises(table.Unencodable):
         table.read("v1 + v2")
+
+
+def test_a_law_the_table_cannot_hold_builds_straight_at_every_level(monkeypatch, tmp_path):
+    """The generated source says why, and its -Os build is the straight-line step."""
+    import subprocess
+    monkeypatch.setattr(table, "MAX_OPCODES", 2)
+    p = fixed.plan("resolved_fd", robots.default())
+    files = {**fixed.generate_plan(p), **fixed.runtime_files(p)}
+    src = files["rmc_resolved_fd_fx.c"]
+    assert "the table cannot hold it" in src and "run_nodes" not in src and "RMC_FX_TABLE_STEP" not in src
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    r = subprocess.run(["gcc", *ctools.STRICT, "-Wconversion", "-Os", "-c", str(tmp_path / "rmc_resolved_fd_fx.c"),
+                        "-o", str(tmp_path / "step.o")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
