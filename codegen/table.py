@@ -182,10 +182,12 @@ def statements(lines):
 
 @dataclass
 class Instr:
-    shape: tuple            # the opcode's key: (form, ...) see Shape
+    shape: tuple            # the form: ("call", function, argument kinds, result converted, folded parameters),
+                            # ("cmp", relation), ("logic", && or ||), ("sel", relation), ("selnz",), ("mov",),
+                            # ("sincos", kernel, packed or pointers)
     dst: object             # value id written (a pair of ids for sin/cos)
     operands: list          # [(value id or ('lit', v), conversion code or 0)]
-    params: list            # signed bytes
+    params: list            # integers (a parameter byte each)
 
 
 def _leaf(e):
@@ -200,10 +202,8 @@ def _conversion(e):
             raise Unencodable(f"shift {n}")
         return e.args[0], n
     if e.kind == "call" and e.value == "rmc_fx_cvt" and e.args[1].kind == "num" and str(e.args[2]) == "&sat":
-        d = e.args[1].value[0]
-        if not -CVT_ZERO + 64 <= d <= 255 - CVT_ZERO:
-            raise Unencodable(f"format change {d}")
-        return e.args[0], CVT_ZERO + d
+        d = e.args[1].value[0]  # by 0 it is no identity: it saturates INT32_MIN
+        return e.args[0], CVT_ZERO if d == 0 else conversion_code(d)
     return e, 0
 
 
@@ -491,7 +491,7 @@ class Table:
 
 
 def conversion_code(d):
-    """The conversion byte of rmc_fx_cvt by d (0: none)."""
+    """The conversion byte of rmc_fx_cvt by d, for d != 0; 0 for none (the generator writes no rmc_fx_cvt by 0)."""
     if d == 0:
         return 0
     if not 64 <= CVT_ZERO + d <= 127:

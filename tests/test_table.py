@@ -10,7 +10,8 @@ from rmc.model import robot as robots
 
 # statements as codegen/fixed.py writes them, with the forms no preset uses today: a call inside a call's operand,
 # a selection on a compound condition, a constant condition, the logical forms, the pointer form of sin/cos,
-# a kernel's value used unconverted, a conversion that saturates inside a selection
+# a kernel's value used unconverted, a conversion that saturates inside a selection, a conversion by 0 bits
+# (it saturates INT32_MIN)
 SYNTHETIC = """const int32_t v0 = x_in[0];
 const int32_t v1 = x_in[1];
 const int32_t v2 = x_in[2];
@@ -32,8 +33,9 @@ const int32_t v16 = v3 != 0 ? rmc_fx_cvt(v2, 5, &sat) : 0;
 const int32_t v17 = rmc_fx_wrap(v0, 26, 28, &sat);
 const int32_t v18 = rmc_fx_shl(rmc_fx_mul3(v2, v3, 33u), 2u);
 const int32_t v19 = (v6 >= INT32_MIN) ? rmc_fx_mul(v14, v15, 29u, &sat) : v16;
-const int32_t v20 = rmc_fx_add32(v19, rmc_fx_add32(v17, v18));""".splitlines()
-VALUES = [f"v{k}" for k in range(4, 21) if k not in (10, 13)]
+const int32_t v20 = rmc_fx_add32(v19, rmc_fx_add32(v17, v18));
+const int32_t v21 = rmc_fx_cvt(v0, 0, &sat);""".splitlines()
+VALUES = [f"v{k}" for k in range(4, 22) if k not in (10, 13)]
 INPUTS = {f"x_in[{i}]": i for i in range(4)}
 
 
