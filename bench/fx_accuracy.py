@@ -102,6 +102,8 @@ def law_report(law):
     """(markdown lines, data) of one fixed-point law."""
     ctrl = controller.generate(law, "fx", ROBOT)
     fuzz, frc, ferr = ctools.fuzz(ctrl, 1000000, 2026)
+    tfuzz, tfrc, _ = ctools.fuzz(ctrl, 1000000, 2026, ctools.SANITIZE + ["-DRMC_FX_TABLE_STEP=1"], "_table")
+    same = bool(fuzz and tfuzz and fuzz["digest"] == tfuzz["digest"])
     sizes = {}
     if ctools.have_arm():
         with tempfile.TemporaryDirectory() as d:
@@ -134,6 +136,9 @@ def law_report(law):
            f"{frc}, failed checks {fuzz['failed_checks'] if fuzz else '-'}; safe commands "
            f"{fuzz and fuzz['safe']}, normal steps {fuzz and fuzz['normal']} (of them limited "
            f"{fuzz and fuzz['limited']}), chained steps {fuzz and fuzz['chained']}.", "",
+           f"The same inputs through the table step of size builds (-DRMC_FX_TABLE_STEP=1, same sanitizers): exit "
+           f"status {tfrc}, failed checks {tfuzz['failed_checks'] if tfuzz else '-'}; every output, status and state "
+           f"word equal to the straight-line step's (digest): {'yes' if same else 'NO'}.", "",
            f"#### Op counts and code size ({law})", "",
            f"Graph: {ops['graph_ops']}.", "", f"Fixed-point graph (divisions by constants as products, shared "
            f"denominators inverted once): {ops['fixed_graph_ops']}.", "",
@@ -144,7 +149,8 @@ def law_report(law):
                + ".", ""]
     budget_md, budget_data = budget_report(law)
     md += budget_md
-    return md, {"loops": rows, "fuzz": fuzz, "fuzz_exit": frc, "ranges": rng, "ops": ops, "m0plus_sizes": sizes,
+    return md, {"loops": rows, "fuzz": fuzz, "fuzz_exit": frc, "table_fuzz": tfuzz, "table_fuzz_exit": tfrc,
+                "table_fuzz_same_digest": same, "ranges": rng, "ops": ops, "m0plus_sizes": sizes,
                 "error_budget": budget_data}
 
 

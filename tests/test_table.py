@@ -127,3 +127,16 @@ def test_a_law_the_table_cannot_hold_builds_straight_at_every_level(monkeypatch,
     r = subprocess.run(["gcc", *ctools.STRICT, "-Wconversion", "-Os", "-c", str(tmp_path / "rmc_resolved_fd_fx.c"),
                         "-o", str(tmp_path / "step.o")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("law", fixed.fixed_laws())
+def test_table_step_fuzzes_clean_and_like_the_straight_step(law):
+    """The generated fuzz harness (every contract check) on the table step under the sanitizers: no failed check,
+    and the digest of every output, status and state word equal to the straight-line step's."""
+    from rmc.codegen import controller
+    ctrl = controller.generate(law, "fx", robots.load("ur5e"))
+    ref, rc, err = ctools.fuzz(ctrl, 3000, 7)
+    assert rc == 0, err
+    got, rc, err = ctools.fuzz(ctrl, 3000, 7, ctools.SANITIZE + ["-DRMC_FX_TABLE_STEP=1"], "_table")
+    assert rc == 0 and got["failed_checks"] == 0, err
+    assert got["digest"] == ref["digest"]
