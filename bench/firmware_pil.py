@@ -33,13 +33,17 @@ def main():
                     rows.append(r)
                     print(cpu, law, robot.name, r["trajectory"], r["steps"], r["bit_exact"],
                           round(r["rms_pos_norm_mm"], 3), file=sys.stderr, flush=True)
+        for law in fixed.fixed_laws():  # the size build: its step runs from the table
+            rows.append(pil.run(CPUS[0], T.SHAPES["circle"], jr2, law, host=CController, opt="-Os"))
+            print(CPUS[0], "-Os", law, rows[-1]["steps"], rows[-1]["bit_exact"], file=sys.stderr, flush=True)
     md = ["## Processor in the loop: fixed-point step on the emulated Cortex-M0+ and M3", "",
           "The closed-loop simulator (default plant: uncertainty and disturbance) with the compiled ARM step as the "
           "controller; `bit_exact`: every output integer and status word equal to the host build's on the same "
-          "inputs, every step. The M3 runs the default robot.", "",
-          "| CPU | robot | law | trajectory | steps | bit_exact | position RMS mm | orientation RMS rad | statuses |",
-          "|---|---|---|---|---:|---|---:|---:|---|"]
-    md += [f"| {r['cpu']} | {r['robot']} | {r['law']} | {r['trajectory']} | {r['steps']} | {r['bit_exact']} | "
+          "inputs, every step. The M3 runs the default robot; the M0+ also runs its -Os build (the step from its "
+          "table) on the circle.", "",
+          "| CPU | build | robot | law | trajectory | steps | bit_exact | position RMS mm | orientation RMS rad | statuses |",
+          "|---|---|---|---|---|---:|---|---:|---:|---|"]
+    md += [f"| {r['cpu']} | {r['opt']} | {r['robot']} | {r['law']} | {r['trajectory']} | {r['steps']} | {r['bit_exact']} | "
            f"{r['rms_pos_norm_mm']:.3f} | {r['rms_orient_norm_rad']:.4f} | {r['statuses']} |" for r in rows]
     md += ["", f"Machine: {machine()}; revision {git_revision()}."]
     write_section("firmware_pil", "\n".join(md), {"cpus": list(CPUS), "rows": rows})

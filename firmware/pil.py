@@ -12,6 +12,7 @@ import numpy as np
 from rmc.sim import loop, metrics
 
 from . import build as fwbuild
+from . import toolchain as tc
 from .target import EmulatedController
 
 
@@ -44,16 +45,17 @@ def compare(host, recording):
 
 
 def run(cpu, trajectory, robot, law="resolved", variant="fixed", ideal=False, duration=None, host=None,
-        progress=None):
-    """A closed-loop run with the emulated controller; the host build (factory `host`) checks bit-exactness."""
-    image = fwbuild.build(cpu, variant, law, robot)
+        progress=None, opt=tc.OPT):
+    """A closed-loop run with the emulated controller (built at opt, default the toolchain's); the host build
+    (factory `host`) checks bit-exactness."""
+    image = fwbuild.build(cpu, variant, law, robot, opt)
     state = {"psi_hold": loop.initial_heading(trajectory)} if any(
         f.name == "psi_hold" for f in image.law.state) else {}
     ctrl = EmulatedController(cpu, variant, law, robot, image=image, **state)
     initial = {fl.name: ctrl.raw_state(fl.name) for fl in image.law.state}
     rec = Recording(ctrl)
     result = loop.simulate(robot, rec, trajectory, duration=duration, ideal=ideal, progress=progress)
-    out = {"cpu": cpu, "variant": image.variant.alias, "law": image.law.name, "robot": robot.name,
+    out = {"cpu": cpu, "opt": opt, "variant": image.variant.alias, "law": image.law.name, "robot": robot.name,
            "trajectory": getattr(trajectory, "name", "trajectory"), "ideal": bool(ideal), "steps": len(rec.outputs),
            "statuses": sorted({o[1] for o in rec.outputs})}
     if host is not None:
