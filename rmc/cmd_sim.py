@@ -382,7 +382,7 @@ def add_plant(p, gains=True):
 
 def add_executor(p, runs_required=False):
     p.add_argument("--runs", type=RUNS, required=runs_required,
-                   help="Monte-Carlo runs" + ("" if runs_required else " per cell: mean and 95 % interval"))
+                   help="Monte-Carlo runs" + ("" if runs_required else " per cell: mean and 95 %% interval"))
     p.add_argument("--scheduler", metavar="local|tcp://HOST:PORT",
                    help="run on a Dask distributed cluster: 'local' starts one here")
     p.add_argument("--workers", type=WORKERS, help="local parallel workers (default: the cores)")
@@ -427,7 +427,7 @@ def register(sub):
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sweep)
 
-    p = sub.add_parser("montecarlo", help="N seeded runs of one law: mean, std and 95 % interval per metric")
+    p = sub.add_parser("montecarlo", help="N seeded runs of one law: mean, std and 95 %% interval per metric")
     p.add_argument("--law", required=True, choices=sim.LAWS)
     p.add_argument("--trajectory", required=True, metavar="eight|infinity|circle|square|FILE.csv")
     p.add_argument("--compare", choices=sim.LAWS, help="also run this law on the same seeds: paired differences")

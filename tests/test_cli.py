@@ -88,3 +88,17 @@ def test_spec_conformance(tmp_path):
     p = subprocess.run([sys.executable, str(SPEC_CHECK), "--rmc", str(wrapper)], capture_output=True, text=True,
                        cwd=ROOT, timeout=600)
     assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_every_help_text_renders():
+    """rmc --help and each subcommand's --help format (a bare % in a help string breaks argparse)."""
+    import argparse
+    from rmc import cli
+    parser = cli.build_parser()
+    assert "codegen" in parser.format_help()
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    names = [name for s in subs for name in s.choices]
+    assert "montecarlo" in names and "table2" in names
+    for s in subs:
+        for name, sub in s.choices.items():
+            assert sub.format_help().startswith("usage:"), name
