@@ -29,7 +29,7 @@ def _plain(x):
 def op_counts(law):
     p = fixed.plan(law, ROBOT)
     src = graph.op_histogram(graph.nodes(contract.law(law).function(ROBOT)))
-    text = fixed.source_text(p)
+    text = "\n".join(fixed.node_statements(p))  # the straight-line step (the size builds' table makes the same calls)
     calls = collections.Counter(re.findall(r"rmc_fx_(mul|div|sincos|atan2|acos|asin|sqrt|add|sub|cvt)\(", text))
     return {"graph_ops": src, "fixed_graph_ops": graph.op_histogram(p.nodes), "c_calls": dict(sorted(calls.items()))}
 
@@ -142,7 +142,7 @@ def law_report(law):
            f"#### Op counts and code size ({law})", "",
            f"Graph: {ops['graph_ops']}.", "", f"Fixed-point graph (divisions by constants as products, shared "
            f"denominators inverted once): {ops['fixed_graph_ops']}.", "",
-           f"Runtime calls in the generated C: {ops['c_calls']}.", ""]
+           f"Runtime calls in the generated step's node statements: {ops['c_calls']}.", ""]
     if sizes:
         md += ["Cortex-M0+ object sizes (bytes of text; arm-none-eabi-gcc -mcpu=cortex-m0plus -mthumb): " +
                "; ".join(f"{opt}: " + ", ".join(f"{k} {v['text']}" for k, v in s.items()) for opt, s in sizes.items())

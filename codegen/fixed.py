@@ -234,13 +234,14 @@ def _copies(p, kind):
     return [(name, i, src, d) for name, elems in by_field.items() for i, src, d in sorted(elems)]
 
 
-def _flags(p, v):
-    """The statement putting the status output's flag bits into `flags`, if the law has one."""
+def _flags(p, v, small=False):
+    """The statement putting the status output's flag bits into `flags`, if the law has one; small: rounded in 32
+    bits (the same integer; fewer bytes, and 4 more M0+ cycles than the 64-bit rounding of speed builds)."""
     f = p.law.function(p.robot)
     for n in p.nodes:
         if n.op == "output" and p.law.bind_out[f.name_out(n.output[0])][0] == "status":
             src, f = n.args[0], max(p.ranges[n.args[0]].frac, 0)
-            if f <= 31:  # rounded as rmc_fx_rshr64 rounds (halves up), in 32 bits
+            if small and f <= 31:  # rounded as rmc_fx_rshr64 rounds (halves up)
                 return [f"flags = {arith.cvt_expr(v(src), -f)};"]
             return [f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {f}u);"]
     return []
@@ -376,7 +377,7 @@ def _step(p, t):
         "        " + s for s in _outputs(p, straight)]
     if t is not None:
         nodes = _alternatives(["        sat += run_nodes(r);", "        /* outputs */"] + _copy_loops(p, "out", "        ") + [
-            "        " + s for s in _flags(p, _table_namer(p, t))], nodes)
+            "        " + s for s in _flags(p, _table_namer(p, t), small=True)], nodes)
     L += nodes
     has_flags = ("status",) in law.bind_out.values()
     L += [f"        status = {'(uint32_t)flags & 0x07u' if has_flags else '0u'};",
