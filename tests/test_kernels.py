@@ -204,3 +204,22 @@ def test_kernel_objects_on_the_m0plus_call_no_float_or_libm_code(tmp_path):
             r = ctools.run(ctools.M0PLUS + ctools.STRICT + ["-O2", f"-I{src}", "-c", src / name, "-o", obj])
             assert r.returncode == 0, r.stderr
             assert all(s.startswith(("rmc_fx_", "__aeabi_l", "__aeabi_ul", "mem")) for s in ctools.undefined_symbols(obj)), name
+
+
+def test_wrap_pi_from_32_bit_words_rounds_as_from_q61(tmp_path):
+    """rmc_fx_pi(f) and rmc_fx_two_pi(f), computed from 32-bit words (the table step passes f at run time), equal the
+    rounding of pi in Q61 for every f rmc_fx_wrap takes and below (0..28)."""
+    import subprocess
+    pi61 = 7244019458077122842
+    files = dict(runtime.all_files())
+    files["pi_check.c"] = "\n".join([
+        "#include <stdio.h>", '#include "rmc_fx_runtime.h"', "int main(void)", "{", "    int f;",
+        '    for (f = 0; f <= 28; ++f) printf("%ld %ld\\n", (long)rmc_fx_pi(f), (long)rmc_fx_two_pi(f));',
+        "    return 0;", "}", ""])
+    src = ctools.folder(files, "pi_check")
+    exe = tmp_path / "pi"
+    r = ctools.build_executable(["gcc", *ctools.STRICT, *ctools.SANITIZE, f"-I{src}", str(src / "pi_check.c")], exe)
+    assert r.returncode == 0, r.stderr
+    got = [tuple(map(int, line.split())) for line in ctools.run([exe]).stdout.split("\n") if line]
+    want = [((pi61 + (1 << (60 - f))) >> (61 - f), (pi61 + (1 << (59 - f))) >> (60 - f)) for f in range(29)]
+    assert got == want

@@ -140,3 +140,4 @@ def test_table_step_fuzzes_clean_and_like_the_straight_step(law):
     got, rc, err = ctools.fuzz(ctrl, 3000, 7, ctools.SANITIZE + ["-DRMC_FX_TABLE_STEP=1"], "_table")
     assert rc == 0 and got["failed_checks"] == 0, err
     assert got["digest"] == ref["digest"]
+
