@@ -240,10 +240,11 @@ def _flags(p, v, small=False):
     f = p.law.function(p.robot)
     for n in p.nodes:
         if n.op == "output" and p.law.bind_out[f.name_out(n.output[0])][0] == "status":
-            src, f = n.args[0], max(p.ranges[n.args[0]].frac, 0)
-            if small and f <= 31:  # rounded as rmc_fx_rshr64 rounds (halves up)
-                return [f"flags = {arith.cvt_expr(v(src), -f)};"]
-            return [f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {f}u);"]
+            src = n.args[0]
+            frac = max(p.ranges[src].frac, 0)
+            if small and frac <= 31:  # rounded as rmc_fx_rshr64 rounds (halves up)
+                return [f"flags = {arith.cvt_expr(v(src), -frac)};"]
+            return [f"flags = (int32_t)rmc_fx_rshr64({v(src)}, {frac}u);"]
     return []
 
 
@@ -304,20 +305,23 @@ def _copy_loops(p, kind, indent, at=0):
 
 
 def _local_arrays(p):
-    """(name, length) of the clamped copies of the inputs and state the step keeps (x_<field>)."""
+    """(name, length, first slot) of the clamped copies of the inputs and state the step keeps (x_<field>); the
+    table step's register file holds them from slot 0, in this order."""
     used = _used(p)
-    return [(f"x_{fl.name}", fl.length) for fl in p.law.inputs + p.law.state if fl.name in used or fl.kind == "sign"]
+    out, at = [], 0
+    for fl in p.law.inputs + p.law.state:
+        if fl.name in used or fl.kind == "sign":
+            out.append((f"x_{fl.name}", fl.length, at))
+            at += fl.length
+    return out
 
 
 def _locals(p, t):
     """The step's locals; with a table t, the clamped copies are the first slots of its register file."""
-    arrays = ["    int32_t " + ", ".join(f"{name}[{n}]" for name, n in _local_arrays(p)) + ";"]
+    arrays = ["    int32_t " + ", ".join(f"{name}[{n}]" for name, n, _ in _local_arrays(p)) + ";"]
     if t is not None:
-        at, views = 0, []
-        for name, n in _local_arrays(p):
-            views.append(f"*const {name} = r + {at}")
-            at += n
-        arrays = _alternatives([f"    int32_t r[{t.nreg}];", "    int32_t " + ", ".join(views) + ";"], arrays)
+        views = ", ".join(f"*const {name} = r + {at}" for name, _, at in _local_arrays(p))
+        arrays = _alternatives([f"    int32_t r[{t.nreg}];", f"    int32_t {views};"], arrays)
     flags = "flags, " if ("status",) in p.law.bind_out.values() else ""
     return ["    uint32_t sat = 0u, ood = 0u, status;"] + arrays + [f"    int32_t {flags}i;"]
 
@@ -334,11 +338,7 @@ def _live_out(p):
 def step_table(p):
     """(the node statements as a codegen.table.Table, None) or, where they cannot be encoded, (None, the reason):
     straight-line C serves every build then."""
-    inputs, at = {}, 0
-    for name, n in _local_arrays(p):
-        for i in range(n):
-            inputs[f"{name}[{i}]"] = at + i
-        at += n
+    inputs = {f"{name}[{i}]": at + i for name, n, at in _local_arrays(p) for i in range(n)}
     try:
         return table.build(list(node_statements(p)), inputs, _live_out(p)), None
     except table.Unencodable as e:
@@ -354,12 +354,9 @@ def _copier(p, t):
 
 
 def _table_namer(p, t):
-    fr = [r.frac for r in p.ranges]
-
-    def v(j):
-        n = p.nodes[j]
-        return arith.lit(arith.const_int(n.value, fr[j])) if n.op == "const" else f"r[{t.operand(f'v{j}')}]"
-    return v
+    """v(j) of the table step: node j's register-file slot (a constant's literal, as in the straight step)."""
+    straight = _namer(p.nodes, [r.frac for r in p.ranges])
+    return lambda j: straight(j) if p.nodes[j].op == "const" else f"r[{t.operand(f'v{j}')}]"
 
 
 def _step(p, t):
@@ -394,9 +391,8 @@ def _step(p, t):
     if t is not None:  # rmc_fx_limit checks the limits itself
         within = _alternatives([f"        if ({limit}) {{"], within)
     L += within + ["            status |= RMC_STATUS_LIMITED;", "        }"]
-    writes = _write_next(p, straight)
+    writes = _write_next(p, straight)  # and proves the next state's conversions cannot saturate, for both steps
     if t is not None:
-        _next_proven(p)
         writes = _alternatives(_copy_loops(p, "next", "        ", len(_copies(p, "out"))), writes)
     L += writes + ["        return status;", "    }", "safe:  /* the safe command, and the state it resets */"]
     L += ["    " + s for s in _safe_command(p)] + _reset(p, "    ") + ["    return status;", "}", ""]

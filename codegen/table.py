@@ -42,8 +42,7 @@ def _tokens(text):
         m = _TOKEN.match(text, pos)
         if not m or m.end() == pos:
             raise Unencodable(f"cannot read {text[pos:]!r}")
-        out.append(m.group(m.lastindex) if m.lastindex != 1 else m.group(1))
-        out[-1] = (m.lastindex, out[-1])
+        out.append((m.lastindex, m.group(m.lastindex)))  # (kind: the group that matched, text)
         pos = m.end()
     return out
 
@@ -327,9 +326,8 @@ def encode(stmts, inputs):
         if e.kind == "call" and e.value.startswith("rmc_fx_sincos"):
             enc.sincos(name, e)
             continue
-        unpacked = e.kind == "call" and e.value in ("rmc_fx_sin_of", "rmc_fx_cos_of")
-        if unpacked or (_conversion(e)[0].kind == "call" and _conversion(e)[0].value in ("rmc_fx_sin_of", "rmc_fx_cos_of")):
-            inner, c = _conversion(e) if not unpacked else (e, 0)
+        inner, c = _conversion(e)  # (e, 0) where e is no conversion
+        if inner.kind == "call" and inner.value in ("rmc_fx_sin_of", "rmc_fx_cos_of"):
             which = "s" if inner.value == "rmc_fx_sin_of" else "c"
             src = ("sc", inner.args[0].value, which)
             if c == 0:

@@ -42,7 +42,7 @@ def goals(rows, robot):
         if os0:
             lines.append(f"- {law} fixed on M0+ at -Os: flash {os0['flash_bytes']} B (goal <= "
                          f"{GOALS['m0plus_flash_os']}: {_verdict(os0['flash_bytes'] <= GOALS['m0plus_flash_os'])}); "
-                         f"its step runs from the table: cycles max {os0['cycles_max']}, RAM + stack "
+                         f"the size build: cycles max {os0['cycles_max']}, RAM + stack "
                          f"{os0['ram_bytes'] + os0['stack_bytes']} B")
         if fx3:
             lines.append(f"- {law} fixed on M3: cycles max {fx3['cycles_max']} (goal <= {GOALS['m3_cycles']}: "
